@@ -1,0 +1,124 @@
+// Pinning solvers for problems (33)-(34): the fewest pins that meet rho*, and among those the largest lambda_min.
+// Every solver is a value configured in its constructor (bad settings throw std::invalid_argument naming the field),
+// shares the Solver interface and returns a PinningResult. solve() is const and thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pdma/pinning/graph.hpp"
+#include "pdma/pinning/rate.hpp"
+
+namespace pdma::pinning {
+
+enum class SolverKind { exact, ga, greedy, degree };
+
+/// "exact", "ga", "greedy", "degree"; parse throws pdma::InputError on anything else.
+std::string_view to_string(SolverKind kind) noexcept;
+SolverKind parse_solver_kind(std::string_view name);
+
+/// One GA generation in the log.
+struct GenerationLog {
+  int generation = 0;
+  std::int64_t evaluations = 0;   ///< cumulative rate evaluations
+  int best_cardinality = 0;
+  double best_lambda_min = 0.0;
+  bool best_feasible = false;
+};
+
+/// The result every solver returns.
+struct PinningResult {
+  PinSet pinning;                 ///< sorted 0-based ids
+  int cardinality = 0;
+  double lambda_min = 0.0;        ///< lambda_min(L + C Psi) of `pinning`
+  double rate = 0.0;              ///< Gc * lambda_min
+  bool feasible = false;          ///< rate >= rho*; when false, `pinning` is the best achievable (e.g. all agents)
+  bool optimal = false;           ///< proven optimal for (33)-(34) under the tie rule
+  std::int64_t evaluations = 0;   ///< Cholesky / eigen evaluations spent
+  double elapsed_s = 0.0;         ///< wall time of solve()
+  std::vector<GenerationLog> log; ///< per-generation log (GA only; empty otherwise)
+};
+
+class Solver {
+ public:
+  virtual ~Solver() = default;
+  virtual SolverKind kind() const noexcept = 0;
+  /// Solves (33)-(34) on g. `stream` selects an independent random stream for stochastic solvers (the GA mixes it
+  /// with its seed, so the generator can give every sample its own stream); deterministic solvers ignore it.
+  virtual PinningResult solve(const Graph& g, std::uint64_t stream = 0) const = 0;
+  const RateParams& params() const noexcept { return params_; }
+
+ protected:
+  explicit Solver(const RateParams& params) : params_(params) {}
+  RateParams params_;
+};
+
+/// Exact solver: proven optimal (k*, then max lambda_min; ties within 1e-12 relative go to the lexicographically
+/// smallest agent list). Practical up to N = 20; throws std::invalid_argument above `max_agents`.
+class ExactSolver final : public Solver {
+ public:
+  explicit ExactSolver(const RateParams& params = {}, int max_agents = 24);
+  SolverKind kind() const noexcept override { return SolverKind::exact; }
+  PinningResult solve(const Graph& g, std::uint64_t stream = 0) const override;
+
+ private:
+  int max_agents_;
+};
+
+/// GA settings (validated in the constructor).
+struct GaSettings {
+  int population = 60;
+  int generations = 80;
+  int tournament = 3;
+  double crossover_rate = 0.9;
+  double mutation_rate = -1.0;    ///< per-bit; < 0 means 1/N
+  int elites = 2;
+  int stall_generations = 25;     ///< stop after this many generations without improvement (0 = never)
+  std::uint64_t seed = 1;
+
+  GaSettings() = default;
+  /// Throws std::invalid_argument naming the field when a value is out of range.
+  void validate() const;
+};
+
+/// The paper's genetic algorithm (Section IV-C, Fig. 4), any N.
+class GaSolver final : public Solver {
+ public:
+  GaSolver(const RateParams& params, const GaSettings& settings);
+  SolverKind kind() const noexcept override { return SolverKind::ga; }
+  PinningResult solve(const Graph& g, std::uint64_t stream = 0) const override;
+  const GaSettings& settings() const noexcept { return settings_; }
+
+ private:
+  GaSettings settings_;
+};
+
+/// Greedy baseline: add the agent that raises lambda_min most until feasible, then drop pins not needed.
+class GreedySolver final : public Solver {
+ public:
+  explicit GreedySolver(const RateParams& params = {});
+  SolverKind kind() const noexcept override { return SolverKind::greedy; }
+  PinningResult solve(const Graph& g, std::uint64_t stream = 0) const override;
+};
+
+/// Degree baseline: pin the highest-degree agents (ties: lower id) until feasible.
+class DegreeSolver final : public Solver {
+ public:
+  explicit DegreeSolver(const RateParams& params = {});
+  SolverKind kind() const noexcept override { return SolverKind::degree; }
+  PinningResult solve(const Graph& g, std::uint64_t stream = 0) const override;
+};
+
+/// A solver of the given kind (GA settings used only for SolverKind::ga).
+std::unique_ptr<Solver> make_solver(SolverKind kind, const RateParams& params, const GaSettings& ga = {});
+
+/// Evaluates a given set: its lambda_min, rate and feasibility (optimal = false, evaluations = 1).
+PinningResult evaluate_set(const Graph& g, const PinSet& pins, const RateParams& params);
+
+/// Reference brute force over all 2^N subsets with full eigen-decompositions (tests and benchmarks; N <= 16).
+PinningResult brute_force_solve(const Graph& g, const RateParams& params);
+
+}  // namespace pdma::pinning
