@@ -1,10 +1,11 @@
 # GoogleTest suites, one folder per part, run through ctest (one ctest entry per TEST).
 include(GoogleTest)
 
-# pdma_add_test(NAME SOURCES <files...> LIBS <targets...>)
+# pdma_add_test(NAME SOURCES <files...> LIBS <targets...> [LABELS <labels...>])
+# Label a test "no_sanitize" to keep it out of the ASan+UBSan run (heavy statistical tests only).
 # Defines PDMA_SOURCE_DIR (the repository) and PDMA_EXE (the pdma command) for tests that need files or the CLI.
 function(pdma_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main pdma_internal)
   target_compile_definitions(${name} PRIVATE
@@ -12,7 +13,11 @@ function(pdma_add_test name)
     PDMA_EXE="$<TARGET_FILE:pdma>"
     PDMA_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(${name} pdma)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
+  if(T_LABELS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600 LABELS "${T_LABELS}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
+  endif()
 endfunction()
 
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
