@@ -28,6 +28,10 @@ foreach(part generator infer trainer microgrid)
     add_subdirectory(${part})
   endif()
 endforeach()
+# Time-domain PDMA simulation (CVODE), built on pdma::microgrid.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/microgrid/sim/CMakeLists.txt)
+  add_subdirectory(microgrid/sim)
+endif()
 add_subdirectory(cli)
 
 if(PDMA_BUILD_TESTS)
