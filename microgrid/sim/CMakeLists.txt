@@ -1,0 +1,11 @@
+# pdma::simulation — time-domain PDMA simulation: ODE-system interface and CVODE integrator, scenarios, the
+# pinning policy engine, the run file (HDF5) and the run summary. The microgrid model plugs in through OdeSystem.
+file(GLOB PDMA_SIMULATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(pdma_simulation STATIC ${PDMA_SIMULATION_SOURCES})
+add_library(pdma::simulation ALIAS pdma_simulation)
+set_target_properties(pdma_simulation PROPERTIES EXPORT_NAME simulation OUTPUT_NAME pdma_simulation)
+target_include_directories(pdma_simulation PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(pdma_simulation
+  PUBLIC Eigen3::Eigen pdma::pinning pdma::json
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense hdf5::hdf5
+          pdma_internal)
