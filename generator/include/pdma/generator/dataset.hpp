@@ -56,6 +56,10 @@ struct Attributes {
   std::string pdma_version;
   bool complete = false;                 ///< 0 until the last sample is written
   std::string config;                    ///< the generator config, canonical JSON (defaults filled in)
+  /// Shards only (parts of a run, or MPI shards before merging): the file holds topologies
+  /// [shard_first_topology, shard_first_topology + shard_n_topologies). Absent in a merged file.
+  std::optional<std::int64_t> shard_first_topology;
+  std::optional<std::int64_t> shard_n_topologies;
 
   /// Gc, C, rho* as the pinning core's RateParams.
   pinning::RateParams rate_params() const { return {control_gain, pinning_gain, rho_star}; }
