@@ -1,0 +1,139 @@
+// `pdma decide`: the optimal pinning set of a communication graph (problems (33)-(34)), or the rate of a given set.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "command.hpp"
+#include "pdma/pinning/error.hpp"
+#include "pdma/pinning/solver.hpp"
+
+namespace {
+
+using namespace pdma::pinning;
+
+struct DecideOptions {
+  std::string graph;
+  std::string solver = "exact";
+  double control_gain = 30.0;
+  double pinning_gain = 1.0;
+  double rho_star = 10.0;
+  std::uint64_t seed = 1;
+  std::string set;
+  bool json = false;
+};
+
+double checked_gain(double v, const char* option) {
+  if (!std::isfinite(v) || v <= 0.0)
+    throw pdma::InputError(std::string(option) + " = " + std::to_string(v) + ": expected a finite value > 0");
+  return v;
+}
+
+// "1,2,6,9" -> sorted 0-based ids; every id an integer in 1..N, none twice.
+PinSet parse_set(const std::string& text, int n) {
+  PinSet s;
+  std::stringstream ss(text);
+  std::string item;
+  std::vector<std::uint8_t> seen(n, 0);
+  while (std::getline(ss, item, ',')) {
+    std::size_t used = 0;
+    long id = 0;
+    try {
+      id = std::stol(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    while (used < item.size() && item[used] == ' ') ++used;
+    if (item.empty() || used != item.size())
+      throw pdma::InputError("--set '" + text + "': '" + item + "' is not an agent id (expected e.g. --set 1,2,6,9)");
+    if (id < 1 || id > n)
+      throw pdma::InputError("--set: agent " + std::to_string(id) + " out of range 1.." + std::to_string(n));
+    if (seen[id - 1]) throw pdma::InputError("--set: agent " + std::to_string(id) + " listed twice");
+    seen[id - 1] = 1;
+  }
+  if (text.empty()) throw pdma::InputError("--set: expected a comma-separated list of agent ids, e.g. 1,2,6,9");
+  for (int i = 0; i < n; ++i)
+    if (seen[i]) s.push_back(i);
+  return s;
+}
+
+std::string dg_list(const PinSet& s) {
+  if (s.empty()) return "(none)";
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) out += (i ? ", DG" : "DG") + std::to_string(s[i] + 1);
+  return out;
+}
+
+std::string fmt(double v, int digits) {
+  std::ostringstream o;
+  o.precision(digits);
+  o << v;
+  return o.str();
+}
+
+void run(const DecideOptions& o) {
+  const RateParams params(checked_gain(o.control_gain, "--control-gain"), checked_gain(o.pinning_gain, "--pinning-gain"),
+                          checked_gain(o.rho_star, "--rho-star"));
+  const Graph g = read_graph_file(o.graph);
+  PinningResult r;
+  std::string solver_name;
+  if (!o.set.empty()) {
+    r = evaluate_set(g, parse_set(o.set, g.n_agents()), params);
+    solver_name = "given";
+  } else {
+    const SolverKind kind = parse_solver_kind(o.solver);
+    if (kind == SolverKind::exact && g.n_agents() > 24)
+      throw pdma::InputError(o.graph + ": " + std::to_string(g.n_agents()) +
+                             " agents: the exact solver handles at most 24 (use --solver ga)");
+    GaSettings ga;
+    ga.seed = o.seed;
+    r = make_solver(kind, params, ga)->solve(g);
+    solver_name = std::string(to_string(kind));
+  }
+  const double elapsed_us = r.elapsed_s * 1e6;
+  if (o.json) {
+    nlohmann::json j;
+    std::vector<int> ids;
+    for (int p : r.pinning) ids.push_back(p + 1);
+    j["pinning"] = ids;
+    j["cardinality"] = r.cardinality;
+    j["lambda_min"] = r.lambda_min;
+    j["rate"] = r.rate;
+    j["feasible"] = r.feasible;
+    j["optimal"] = r.optimal;
+    j["solver"] = solver_name;
+    j["elapsed_us"] = elapsed_us;
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::cout << "graph:        " << o.graph << " (" << g.n_agents() << " agents, " << g.n_edges() << " links)\n"
+            << "solver:       " << solver_name << "\n"
+            << "pinning set:  {" << dg_list(r.pinning) << "}\n"
+            << "cardinality:  " << r.cardinality << "\n"
+            << "lambda_min:   " << fmt(r.lambda_min, 6) << "   (of L + C*Psi, C = " << fmt(params.pinning_gain, 6) << ")\n"
+            << "rate:         " << fmt(r.rate, 6) << " 1/s   (Gc * lambda_min, Gc = " << fmt(params.control_gain, 6)
+            << "; required rho* = " << fmt(params.rho_star, 6) << ")\n"
+            << "feasible:     " << (r.feasible ? "yes" : "no") << "\n"
+            << "optimal:      " << (r.optimal ? "yes (proven)" : "not proven") << "\n"
+            << "time:         " << fmt(elapsed_us, 4) << " us\n";
+}
+
+const pdma::cli::Registration reg{"decide", [](CLI::App& app) {
+  auto opts = std::make_shared<DecideOptions>();
+  auto* sub = app.add_subcommand("decide", "Optimal pinning set of a communication graph (eqs. 33-34), or the rate of a given set");
+  sub->add_option("--graph", opts->graph, "Graph file (JSON: {\"n_agents\": N, \"edges\": [[1,3],...]})")->required();
+  sub->add_option("--solver", opts->solver, "exact | ga | greedy | degree")->capture_default_str();
+  sub->add_option("--control-gain", opts->control_gain, "Gc (1/s)")->capture_default_str();
+  sub->add_option("--pinning-gain", opts->pinning_gain, "C")->capture_default_str();
+  sub->add_option("--rho-star", opts->rho_star, "required convergence rate rho* (1/s)")->capture_default_str();
+  sub->add_option("--seed", opts->seed, "seed of the GA")->capture_default_str();
+  sub->add_option("--set", opts->set, "evaluate this set instead of solving, e.g. 1,2,6,9 (1-based agent ids)");
+  sub->add_flag("--json", opts->json, "print one JSON object");
+  sub->callback([opts] { run(*opts); });
+}};
+
+}  // namespace

@@ -1,0 +1,181 @@
+// Exact solver: closed forms, the brute-force reference, monotonicity, infeasible problems, the paper's case.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "pdma/io/json_reader.hpp"
+#include "pdma/pinning/solver.hpp"
+#include "test_util.hpp"
+
+using namespace pdma::pinning;
+using pdma::pinning::test::graph1;
+
+namespace {
+
+// lambda_min for K_N with s pins (closed form derived in docs/pinning.md: the eigenvector is constant on the
+// pinned and on the unpinned agents, giving the 2x2 block [[N - s + C, -(N - s)], [-s, s]]).
+double complete_lambda(int n, int s, double c) {
+  if (s == 0) return 0.0;
+  if (s == n) return c;
+  const double t = n + c;
+  return (t - std::sqrt(t * t - 4.0 * c * s)) / 2.0;
+}
+
+void expect_same(const PinningResult& exact, const PinningResult& brute, const std::string& what) {
+  ASSERT_EQ(exact.feasible, brute.feasible) << what;
+  EXPECT_EQ(exact.cardinality, brute.cardinality) << what;
+  EXPECT_NEAR(exact.lambda_min, brute.lambda_min, 1e-10) << what;
+  EXPECT_EQ(exact.pinning, brute.pinning) << what;
+  EXPECT_EQ(exact.optimal, brute.optimal) << what;
+}
+
+}  // namespace
+
+TEST(Exact, CompleteGraphClosedForm) {
+  for (int n : {2, 3, 5, 8, 12}) {
+    for (double c : {0.5, 1.0, 3.0}) {
+      const RateParams p(30.0, c, 10.0);
+      int kstar = 0;
+      while (complete_lambda(n, kstar, c) < p.mu_star()) ++kstar;
+      const PinningResult r = ExactSolver(p).solve(test::complete(n));
+      ASSERT_TRUE(r.feasible);
+      EXPECT_EQ(r.cardinality, kstar) << "N=" << n << " C=" << c;
+      EXPECT_NEAR(r.lambda_min, complete_lambda(n, kstar, c), 1e-12);
+      // Every k-set ties: the tie rule picks DG1..DGk.
+      PinSet first(kstar);
+      for (int i = 0; i < kstar; ++i) first[i] = i;
+      EXPECT_EQ(r.pinning, first);
+      EXPECT_TRUE(r.optimal);
+    }
+  }
+}
+
+TEST(Exact, SingleAgent) {
+  const PinningResult r = ExactSolver().solve(Graph(1));
+  EXPECT_TRUE(r.feasible);
+  EXPECT_EQ(r.pinning, PinSet{0});
+  EXPECT_DOUBLE_EQ(r.lambda_min, 1.0);  // L = 0, so lambda = C
+  EXPECT_DOUBLE_EQ(r.rate, 30.0);
+}
+
+TEST(Exact, NoLinksEveryAgentPinned) {
+  for (int n : {2, 5, 9}) {
+    const PinningResult r = ExactSolver().solve(Graph(n));
+    EXPECT_TRUE(r.feasible);
+    EXPECT_EQ(r.cardinality, n);
+    EXPECT_DOUBLE_EQ(r.lambda_min, 1.0);
+  }
+}
+
+TEST(Exact, DisconnectedGraphOnePinPerComponentAtLeast) {
+  // K4 + K4 + K1: each K4 needs 2 pins (C = 1, mu* = 1/3), the isolated agent 1.
+  Graph g(9);
+  for (int base : {0, 4})
+    for (int u = 0; u < 4; ++u)
+      for (int v = u + 1; v < 4; ++v) g.add_edge(base + u, base + v);
+  const PinningResult r = ExactSolver().solve(g);
+  ASSERT_TRUE(r.feasible);
+  EXPECT_EQ(r.pinning, (PinSet{0, 1, 4, 5, 8}));
+  EXPECT_NEAR(r.lambda_min, complete_lambda(4, 2, 1.0), 1e-12);
+  expect_same(r, brute_force_solve(g, {}), "K4+K4+K1");
+}
+
+TEST(Exact, InfeasibleWhenPinningGainBelowMuStar) {
+  // C = 0.2 < mu* = 1/3: even pinning every agent gives lambda_min = C.
+  const RateParams p(30.0, 0.2, 10.0);
+  const Graph g = test::cycle(6);
+  const PinningResult r = ExactSolver(p).solve(g);
+  EXPECT_FALSE(r.feasible);
+  EXPECT_FALSE(r.optimal);
+  EXPECT_EQ(r.cardinality, 6);
+  EXPECT_NEAR(r.lambda_min, 0.2, 1e-12);
+  EXPECT_NEAR(r.rate, 6.0, 1e-10);
+  expect_same(r, brute_force_solve(g, p), "infeasible cycle");
+}
+
+TEST(Exact, RefusesTooLargeGraphs) {
+  EXPECT_THROW(ExactSolver({}, 10).solve(Graph(11)), std::invalid_argument);
+  EXPECT_THROW(ExactSolver({}, 0), std::invalid_argument);
+  EXPECT_THROW(ExactSolver({}, 65), std::invalid_argument);
+}
+
+TEST(Exact, MatchesBruteForceOnRandomGraphsQuick) {
+  // The full 2,000-graph comparison is in pinning_ga_floor_tests (Release only); this subset also runs under ASan.
+  for (std::uint64_t i = 0; i < 150; ++i) {
+    const test::RandomCase c = test::random_case(i, 10);
+    expect_same(ExactSolver(c.params).solve(c.g), brute_force_solve(c.g, c.params),
+                c.family + " case " + std::to_string(i) + ": " + graph_to_json(c.g));
+  }
+}
+
+TEST(Exact, OptimumIsMonotoneUnderLinkFailures) {
+  // Removing a link never raises lambda_min (L loses a PSD term): along a disruption sequence k* never falls,
+  // and at equal k* the optimal lambda_min never rises.
+  for (std::uint64_t s = 0; s < 30; ++s) {
+    Rng rng(derive_seed(77, {s}));
+    const auto seq = disruption_sequence(connected_watts_strogatz(10, 4, 0.3, rng), rng, true);
+    int prev_k = 0;
+    double prev_lam = 1e300;
+    for (const Graph& g : seq) {
+      const PinningResult r = ExactSolver().solve(g);
+      ASSERT_GE(r.cardinality, prev_k);
+      if (r.cardinality == prev_k) {
+        EXPECT_LE(r.lambda_min, prev_lam + 1e-12);
+      }
+      prev_k = r.cardinality;
+      prev_lam = r.lambda_min;
+    }
+  }
+}
+
+namespace {
+struct PaperRow {
+  std::string graph;
+  PinSet pinning;
+  bool feasible;
+  double rate;
+  double tolerance;
+};
+}  // namespace
+
+TEST(Exact, PaperCaseSetsAndRates) {
+  const std::string dir = std::string(PDMA_SOURCE_DIR);
+  const nlohmann::json ref = pdma::io::read_json_file(dir + "/tests/data/pinning/paper_case.json");
+  const RateParams p(ref.at("control_gain").get<double>(), ref.at("pinning_gain").get<double>(),
+                     ref.at("rho_star").get<double>());
+  int checked = 0;
+  for (const auto& row : ref.at("optimal")) {
+    const Graph g = read_graph_file(dir + "/" + row.at("graph").get<std::string>());
+    const PinningResult r = ExactSolver(p).solve(g);
+    PinSet expect;
+    for (int id : row.at("pinning").get<std::vector<int>>()) expect.push_back(id - 1);
+    EXPECT_EQ(r.pinning, expect) << row.at("graph");
+    EXPECT_TRUE(r.feasible);
+    EXPECT_TRUE(r.optimal);
+    EXPECT_NEAR(r.rate, row.at("rate").get<double>(), ref.at("rate_tolerance").get<double>()) << row.at("graph");
+    ++checked;
+  }
+  for (const auto& row : ref.at("given_sets")) {
+    const Graph g = read_graph_file(dir + "/" + row.at("graph").get<std::string>());
+    PinSet s;
+    for (int id : row.at("pinning").get<std::vector<int>>()) s.push_back(id - 1);
+    const PinningResult r = evaluate_set(g, s, p);
+    EXPECT_EQ(r.feasible, row.at("feasible").get<bool>());
+    EXPECT_NEAR(r.rate, row.at("rate").get<double>(), ref.at("rate_tolerance").get<double>());
+    ++checked;
+  }
+  EXPECT_EQ(checked, 4);
+}
+
+TEST(Exact, PaperDisruptedGraphsAreTheNamedLinkRemovals) {
+  const std::string dir = std::string(PDMA_SOURCE_DIR) + "/cases/comm/";
+  Graph ga = read_graph_file(dir + "paper-ga.json");
+  EXPECT_EQ(ga.n_edges(), 20);
+  for (auto [u, v] : std::vector<std::pair<int, int>>{{1, 3}, {1, 5}, {1, 10}, {2, 3}, {2, 10}, {4, 5}, {6, 8}})
+    ga.remove_edge(u - 1, v - 1);
+  EXPECT_EQ(ga, read_graph_file(dir + "paper-gb.json"));
+  ga.remove_edge(0, 6);  // {DG1, DG7}
+  EXPECT_EQ(ga, read_graph_file(dir + "paper-gc.json"));
+}
