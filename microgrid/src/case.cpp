@@ -304,6 +304,12 @@ Case parse_case(const nlohmann::json& j, const std::string& source) {
     c.reference_dg = it->second;
   }
 
+  {
+    const std::string ctl = root.get_or<std::string>("control", "secondary");
+    if (ctl == "secondary") c.control = ControlMode::Secondary;
+    else if (ctl == "primary") c.control = ControlMode::Primary;
+    else root.fail("control", "expected \"secondary\" or \"primary\", got \"" + ctl + "\"");
+  }
   // Secondary control.
   if (root.has("secondary")) {
     ObjectReader s = root.object("secondary");

@@ -18,6 +18,9 @@
 
 namespace pdma::microgrid {
 
+/// Which control layer drives the DGs' no-load set points: primary droop only, or PDMA secondary control.
+enum class ControlMode { Primary, Secondary };
+
 /// System base values (SI).
 struct Base {
   double S_VA = 1.0e6;   ///< apparent power base [VA]
@@ -102,6 +105,7 @@ struct Case {
   Base base;
   double rN = 1000.0;           ///< virtual resistance at every node (eq. 8), p.u.
   int reference_dg = 0;         ///< DG index whose d-q frame is the common D-Q frame (angle reference)
+  ControlMode control = ControlMode::Secondary;  ///< the case's default control mode (CLI default)
   std::vector<Bus> buses;
   std::vector<Line> lines;
   std::vector<Load> loads;
