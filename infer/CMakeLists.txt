@@ -1,0 +1,33 @@
+# pdma::infer — the embeddable inference library (Eigen + nlohmann-json + pdma::pinning). Installed and exported as
+# the CMake package `pdma`: find_package(pdma) then target_link_libraries(app PRIVATE pdma::infer).
+file(GLOB PDMA_INFER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(pdma_infer STATIC ${PDMA_INFER_SOURCES})
+add_library(pdma::infer ALIAS pdma_infer)
+set_target_properties(pdma_infer PROPERTIES EXPORT_NAME infer OUTPUT_NAME pdma_infer POSITION_INDEPENDENT_CODE ON)
+target_include_directories(pdma_infer PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(pdma_infer PUBLIC cxx_std_20)
+target_link_libraries(pdma_infer
+  PUBLIC pdma_pinning Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE $<BUILD_INTERFACE:pdma_internal>)
+
+# ---- install + export (component "pdma_sdk": the library, pdma::pinning which it needs, headers, package files)
+include(CMakePackageConfigHelpers)
+set(PDMA_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/pdma)
+# pdma_pinning is defined in pinning/; it is installed here because pdma::infer's package needs it.
+install(TARGETS pdma_infer pdma_pinning EXPORT pdmaTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT pdma_sdk
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT pdma_sdk
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/ ${PROJECT_SOURCE_DIR}/pinning/include/
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT pdma_sdk FILES_MATCHING PATTERN "*.hpp")
+install(FILES ${PROJECT_BINARY_DIR}/pinning/include/pdma/version.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pdma COMPONENT pdma_sdk)
+install(EXPORT pdmaTargets NAMESPACE pdma:: DESTINATION ${PDMA_CMAKE_DIR} COMPONENT pdma_sdk)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/pdmaConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/pdmaConfig.cmake INSTALL_DESTINATION ${PDMA_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pdmaConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pdmaConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/pdmaConfigVersion.cmake
+  DESTINATION ${PDMA_CMAKE_DIR} COMPONENT pdma_sdk)

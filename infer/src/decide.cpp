@@ -1,0 +1,284 @@
+// Certified decoding (issue 4, section 3): threshold; add by score until rho* holds; drop by reverse score while it
+// holds; optionally a score-guided search for a smaller feasible set among the top-scored agents. Every feasibility
+// verdict is pinning::RateEvaluator's Cholesky test of L + C Psi - mu* I (eq. 33).
+#include "pdma/infer/decide.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "pdma/pinning/error.hpp"
+
+namespace pdma::infer {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// Binomial coefficient, saturating at `cap`.
+long long binomial_capped(int n, int k, long long cap) {
+  if (k < 0 || k > n) return 0;
+  long long r = 1;
+  for (int i = 1; i <= k; ++i) {
+    r = r * (n - k + i) / i;
+    if (r > cap) return cap + 1;
+  }
+  return r;
+}
+
+}  // namespace
+
+Decider::Decider(const Model& model, const DecideOptions& options, std::size_t max_batch)
+    : model_(&model), options_(options), n_(model.n_agents()), d_(model.input_size()),
+      max_batch_(max_batch), evaluator_(model.n_agents(), model.decision()) {
+  if (options_.threshold >= 0.0f && !(options_.threshold > 0.0f && options_.threshold < 1.0f))
+    throw std::invalid_argument("DecideOptions.threshold: expected a value in (0, 1) or < 0 for the model's, got " +
+                                std::to_string(options_.threshold));
+  if (options_.search_budget < 0)
+    throw std::invalid_argument("DecideOptions.search_budget: expected >= 0, got " +
+                                std::to_string(options_.search_budget));
+  if (max_batch_ < 1) throw std::invalid_argument("Decider: max_batch must be >= 1");
+  threshold_ = options_.threshold >= 0.0f ? options_.threshold : model.threshold();
+  input_.resize(d_);
+  scratch_.resize(model.scratch_size());
+  batch_in_.resize(max_batch_ * d_);
+  batch_out_.resize(max_batch_ * n_);
+  batch_scratch_.resize(model.batch_scratch_size(max_batch_));
+  laplacian_.setZero(n_, n_);
+  order_.resize(n_);
+  trial_.resize(n_);
+  combo_.resize(n_);
+  size_decision(decision_);
+}
+
+void Decider::size_decision(Decision& d) const {
+  if (d.scores.size() != static_cast<std::size_t>(n_)) {
+    d.scores.assign(n_, 0.0f);
+    d.mask.assign(n_, 0);
+    d.pinning.clear();
+    d.pinning.reserve(n_);
+  }
+}
+
+void Decider::check_vector(const float* v) const {
+  // Off-diagonal entries 0 or -1; diagonal = number of -1 in its row (vectorize_laplacian layout).
+  int row_start = 0;
+  for (int i = 0; i < n_; ++i) {
+    for (int j = i + 1; j < n_; ++j) {
+      const float x = v[row_start + (j - i)];
+      if (x != 0.0f && x != -1.0f)
+        throw InputError("Laplacian vector entry (" + std::to_string(i + 1) + ", " + std::to_string(j + 1) +
+                         ") is " + std::to_string(x) + ", expected 0 or -1 (the Laplacian of a simple graph)");
+    }
+    row_start += n_ - i;
+  }
+  row_start = 0;
+  for (int i = 0; i < n_; ++i) {
+    int degree = 0;
+    // Row i: entries (k, i) for k < i live in earlier rows, (i, j) for j > i in this one.
+    int rs = 0;
+    for (int k = 0; k < i; ++k) {
+      degree += v[rs + (i - k)] != 0.0f;
+      rs += n_ - k;
+    }
+    for (int j = i + 1; j < n_; ++j) degree += v[row_start + (j - i)] != 0.0f;
+    if (v[row_start] != static_cast<float>(degree))
+      throw InputError("Laplacian vector entry (" + std::to_string(i + 1) + ", " + std::to_string(i + 1) + ") is " +
+                       std::to_string(v[row_start]) + ", expected the degree " + std::to_string(degree));
+    row_start += n_ - i;
+  }
+}
+
+void Decider::load_laplacian(const float* v) {
+  int idx = 0;
+  for (int i = 0; i < n_; ++i)
+    for (int j = i; j < n_; ++j, ++idx) {
+      laplacian_(i, j) = v[idx];
+      laplacian_(j, i) = v[idx];
+    }
+  evaluator_.set_laplacian(laplacian_);
+}
+
+void Decider::decode(const float* scores, Decision& out) {
+  for (int i = 0; i < n_; ++i) out.scores[i] = scores[i];
+  // Agents by descending score (ties: lower id first); insertion sort, N is small.
+  for (int i = 0; i < n_; ++i) {
+    int j = i;
+    while (j > 0 && scores[order_[j - 1]] < scores[i]) {
+      order_[j] = order_[j - 1];
+      --j;
+    }
+    order_[j] = i;
+  }
+  std::uint8_t* mask = out.mask.data();
+  int count = 0;
+  for (int i = 0; i < n_; ++i) {
+    mask[i] = scores[i] >= threshold_ ? 1 : 0;
+    count += mask[i];
+  }
+  out.repaired = false;
+  out.certified = false;
+  out.feasible = evaluator_.feasible(mask);
+  if (options_.decoding == Decoding::raw) return;
+
+  if (!out.feasible) {
+    for (int r = 0; r < n_ && !out.feasible; ++r) {
+      const int a = order_[r];
+      if (mask[a]) continue;
+      mask[a] = 1;
+      ++count;
+      out.repaired = true;
+      out.feasible = evaluator_.feasible(mask);
+    }
+    if (!out.feasible) return;  // even all agents miss rho*: reported as infeasible, never as certified
+  }
+  for (int r = n_ - 1; r >= 0; --r) {
+    const int a = order_[r];
+    if (!mask[a] || count == 1) continue;
+    mask[a] = 0;
+    if (evaluator_.feasible(mask)) {
+      --count;
+      out.repaired = true;
+    } else {
+      mask[a] = 1;
+    }
+  }
+  // Score-guided search: smaller sets from the top-m agents, best-scored subsets first (lexicographic in rank).
+  long long budget = options_.search_budget;
+  for (int c = count - 1; c >= 1 && budget > 0; --c) {
+    int m = c;
+    while (m < n_ && binomial_capped(m + 1, c, budget) <= budget) ++m;
+    if (binomial_capped(m, c, budget) > budget) break;
+    bool found = false;
+    for (int i = 0; i < c; ++i) combo_[i] = i;
+    while (budget > 0) {
+      for (int i = 0; i < n_; ++i) trial_[i] = 0;
+      for (int i = 0; i < c; ++i) trial_[order_[combo_[i]]] = 1;
+      --budget;
+      if (evaluator_.feasible(trial_.data())) {
+        found = true;
+        break;
+      }
+      int i = c - 1;  // next combination of ranks in [0, m)
+      while (i >= 0 && combo_[i] == m - c + i) --i;
+      if (i < 0) break;
+      ++combo_[i];
+      for (int k = i + 1; k < c; ++k) combo_[k] = combo_[k - 1] + 1;
+    }
+    if (!found) break;
+    for (int i = 0; i < n_; ++i) mask[i] = trial_[i];
+    count = c;
+    out.repaired = true;
+  }
+  out.certified = true;
+}
+
+void Decider::finish(Decision& out) {
+  out.pinning.clear();
+  for (int i = 0; i < n_; ++i)
+    if (out.mask[i]) out.pinning.push_back(i);
+  out.rate = options_.compute_rate ? model_->decision().control_gain * evaluator_.lambda_min(out.mask.data())
+                                   : std::numeric_limits<double>::quiet_NaN();
+}
+
+void Decider::decide(const pinning::Graph& g, Decision& out) {
+  const auto t0 = Clock::now();
+  if (g.n_agents() != n_)
+    throw InputError("the graph has N = " + std::to_string(g.n_agents()) + " agents, the model" +
+                     (model_->source().empty() ? std::string() : " " + model_->source()) + " is for N = " +
+                     std::to_string(n_));
+  size_decision(out);
+  pinning::vectorize_laplacian(g, input_.data());
+  evaluator_.set_graph(g);
+  model_->forward(input_.data(), batch_out_.data(), scratch_.data());
+  decode(batch_out_.data(), out);
+  finish(out);
+  out.elapsed_s = seconds_since(t0);
+}
+
+const Decision& Decider::decide(const pinning::Graph& g) {
+  decide(g, decision_);
+  return decision_;
+}
+
+const Decision& Decider::decide(std::span<const float> v) {
+  const auto t0 = Clock::now();
+  if (v.size() != static_cast<std::size_t>(d_))
+    throw InputError("the Laplacian vector has " + std::to_string(v.size()) + " values, the model" +
+                     (model_->source().empty() ? std::string() : " " + model_->source()) + " expects " +
+                     std::to_string(d_) + " (N(N+1)/2 for N = " + std::to_string(n_) + ")");
+  check_vector(v.data());
+  load_laplacian(v.data());
+  model_->forward(v.data(), batch_out_.data(), scratch_.data());
+  decode(batch_out_.data(), decision_);
+  finish(decision_);
+  decision_.elapsed_s = seconds_since(t0);
+  return decision_;
+}
+
+const Decision& Decider::decide(std::span<const double> v) {
+  if (v.size() != static_cast<std::size_t>(d_))
+    throw InputError("the Laplacian vector has " + std::to_string(v.size()) + " values, the model expects " +
+                     std::to_string(d_) + " (N(N+1)/2 for N = " + std::to_string(n_) + ")");
+  for (int i = 0; i < d_; ++i) {
+    if (!std::isfinite(v[i]) || static_cast<double>(static_cast<float>(v[i])) != v[i])
+      throw InputError("Laplacian vector entry " + std::to_string(i) + " is " + std::to_string(v[i]) +
+                       ", expected 0, -1 or a degree");
+    input_[i] = static_cast<float>(v[i]);
+  }
+  return decide(std::span<const float>(input_.data(), input_.size()));
+}
+
+void Decider::decide_batch(const float* vectors, std::size_t count, std::span<Decision> out) {
+  if (out.size() < count)
+    throw std::invalid_argument("decide_batch: " + std::to_string(out.size()) + " decisions for " +
+                                std::to_string(count) + " inputs");
+  for (std::size_t start = 0; start < count; start += max_batch_) {
+    const std::size_t m = std::min(max_batch_, count - start);
+    const float* in = vectors + start * d_;
+    for (std::size_t k = 0; k < m; ++k) check_vector(in + k * d_);
+    const auto t0 = Clock::now();
+    model_->forward_batch(in, m, batch_out_.data(), batch_scratch_.data());
+    const double forward_share = seconds_since(t0) / static_cast<double>(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      const auto t1 = Clock::now();
+      Decision& d = out[start + k];
+      size_decision(d);
+      load_laplacian(in + k * d_);
+      decode(batch_out_.data() + k * n_, d);
+      finish(d);
+      d.elapsed_s = forward_share + seconds_since(t1);
+    }
+  }
+}
+
+void Decider::decide_batch(std::span<const pinning::Graph> graphs, std::span<Decision> out) {
+  if (out.size() < graphs.size())
+    throw std::invalid_argument("decide_batch: " + std::to_string(out.size()) + " decisions for " +
+                                std::to_string(graphs.size()) + " graphs");
+  for (std::size_t start = 0; start < graphs.size(); start += max_batch_) {
+    const std::size_t m = std::min(max_batch_, graphs.size() - start);
+    for (std::size_t k = 0; k < m; ++k) {
+      const pinning::Graph& g = graphs[start + k];
+      if (g.n_agents() != n_)
+        throw InputError("graph " + std::to_string(start + k) + " has N = " + std::to_string(g.n_agents()) +
+                         " agents, the model is for N = " + std::to_string(n_));
+      pinning::vectorize_laplacian(g, batch_in_.data() + k * d_);
+    }
+    decide_batch(batch_in_.data(), m, out.subspan(start, m));
+  }
+}
+
+Decision decide(const Model& model, const pinning::Graph& g, const DecideOptions& options) {
+  Decider decider(model, options, 1);
+  Decision d;
+  decider.decide(g, d);
+  return d;
+}
+
+}  // namespace pdma::infer

@@ -1,0 +1,219 @@
+// Certified decoding: every decision meets rho* (checked here by an independent symmetric eigen-solve), on more
+// than 10,000 random graphs including disconnected ones; local minimality; raw decoding; errors; batches; threads.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <span>
+#include <thread>
+#include <vector>
+
+#include "pdma/infer/decide.hpp"
+#include "pdma/pinning/error.hpp"
+#include "pdma/pinning/graph.hpp"
+#include "pdma/pinning/rate.hpp"
+#include "pdma/pinning/topology.hpp"
+#include "test_util.hpp"
+
+using namespace pdma;
+using namespace pdma::infer;
+
+namespace {
+
+/// Random graphs on n agents: Watts-Strogatz with random rewiring and their disruption paths (first disconnected
+/// graph kept), Erdos-Renyi over a range of densities (many disconnected), and the empty graph.
+std::vector<pinning::Graph> graph_zoo(int n, std::size_t count, std::uint64_t seed) {
+  std::vector<pinning::Graph> out;
+  pinning::Rng rng(seed);
+  out.emplace_back(n);  // no links at all: every agent must be pinned
+  while (out.size() < count) {
+    if (rng.bernoulli(0.5)) {
+      const auto base = pinning::watts_strogatz(n, 4, rng.uniform01() * 0.5, rng);
+      for (auto& g : pinning::disruption_sequence(base, rng, true)) out.push_back(std::move(g));
+    } else {
+      out.push_back(pinning::erdos_renyi(n, 0.05 + 0.6 * rng.uniform01(), rng));
+    }
+  }
+  out.resize(count);
+  return out;
+}
+
+pinning::PinSet without(const pinning::PinSet& s, int drop) {
+  pinning::PinSet r;
+  for (int a : s)
+    if (a != drop) r.push_back(a);
+  return r;
+}
+
+}  // namespace
+
+TEST(CertifiedDecoding, MeetsRhoStarOnTenThousandRandomGraphsIncludingDisconnected) {
+  const int n = 10;
+  const Model model = test::random_model(n, {32, 32}, 21);
+  const pinning::RateParams params = model.decision();
+  const double mu = params.mu_star();
+  // Three thresholds: scores of an untrained net thresholded low (too many pins) and high (too few).
+  std::vector<Decider> deciders;
+  for (float thr : {0.2f, 0.5f, 0.8f}) {
+    DecideOptions o;
+    o.threshold = thr;
+    deciders.emplace_back(model, o);
+  }
+  const auto graphs = graph_zoo(n, 10500, 1234);
+  std::size_t disconnected = 0, repaired = 0;
+  for (std::size_t k = 0; k < graphs.size(); ++k) {
+    const auto& g = graphs[k];
+    disconnected += !g.is_connected();
+    Decider& dec = deciders[k % deciders.size()];
+    const Decision& d = dec.decide(g);
+    ASSERT_TRUE(d.feasible && d.certified) << "graph " << k;
+    repaired += d.repaired;
+    const double lam = pinning::lambda_min(g, d.pinning, params.pinning_gain);
+    ASSERT_GE(lam, mu * (1 - 1e-9)) << "graph " << k << ": " << pinning::graph_to_json(g);
+    EXPECT_NEAR(d.rate, params.control_gain * lam, 1e-9 * params.control_gain);
+    // At least one pin per connected component (a necessary condition of lambda_min > 0).
+    std::vector<int> comp = g.component_labels();
+    std::vector<int> pinned_in(g.n_components(), 0);
+    for (int a : d.pinning) pinned_in[comp[a]]++;
+    for (int c : pinned_in) ASSERT_GT(c, 0);
+    // Locally minimal: no single pin can be dropped.
+    if (k % 10 == 0 && d.pinning.size() > 1) {
+      for (int a : d.pinning) {
+        EXPECT_LT(pinning::lambda_min(g, without(d.pinning, a), params.pinning_gain), mu * (1 + 1e-9));
+      }
+    }
+  }
+  EXPECT_GT(disconnected, 1000u);
+  EXPECT_GT(repaired, 1000u);
+}
+
+TEST(CertifiedDecoding, SearchNeverIncreasesTheCardinality) {
+  const int n = 10;
+  const Model model = test::random_model(n, {16}, 5);
+  DecideOptions plain, search;
+  search.search_budget = 64;
+  Decider a(model, plain), b(model, search);
+  for (const auto& g : graph_zoo(n, 1500, 77)) {
+    const Decision& da = a.decide(g);
+    const Decision& db = b.decide(g);
+    ASSERT_TRUE(db.feasible);
+    EXPECT_LE(db.pinning.size(), da.pinning.size());
+    EXPECT_GE(pinning::lambda_min(g, db.pinning, 1.0), model.decision().mu_star() * (1 - 1e-9));
+  }
+}
+
+TEST(RawDecoding, IsTheThresholdedSet) {
+  const Model model = test::random_model(10, {16}, 8);
+  DecideOptions o;
+  o.decoding = Decoding::raw;
+  Decider dec(model, o);
+  for (const auto& g : graph_zoo(10, 300, 4)) {
+    const Decision& d = dec.decide(g);
+    pinning::PinSet expect;
+    for (int i = 0; i < 10; ++i)
+      if (d.scores[i] >= 0.5f) expect.push_back(i);
+    EXPECT_EQ(d.pinning, expect);
+    EXPECT_FALSE(d.certified);
+    EXPECT_FALSE(d.repaired);
+    const double lam = pinning::lambda_min(g, d.pinning, 1.0);
+    if (std::abs(lam - model.decision().mu_star()) > 1e-9) {
+      EXPECT_EQ(d.feasible, lam >= model.decision().mu_star());
+    }
+  }
+}
+
+TEST(Decider, ScoresAreTheForwardPassOfTheVectorisedLaplacian) {
+  const Model model = test::random_model(10, {16}, 8);
+  Decider dec(model);
+  for (const auto& g : graph_zoo(10, 50, 6)) {
+    const Decision& d = dec.decide(g);
+    std::vector<float> v(model.input_size());
+    pinning::vectorize_laplacian(g, v.data());
+    const auto ref = test::reference_forward(model, v);
+    for (int i = 0; i < 10; ++i) EXPECT_NEAR(d.scores[i], ref[i], 2e-6);
+  }
+}
+
+TEST(Decider, RefusesAGraphOfAnotherN) {
+  const Model model = test::random_model(10, {8}, 1);
+  Decider dec(model);
+  try {
+    dec.decide(pinning::Graph(12));
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("N = 12"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("N = 10"), std::string::npos) << e.what();
+  }
+  std::vector<double> v(54, 0.0);
+  EXPECT_THROW(dec.decide(std::span<const double>(v)), InputError);
+}
+
+TEST(Decider, RefusesAVectorThatIsNotALaplacian) {
+  const Model model = test::random_model(4, {8}, 1);
+  Decider dec(model);
+  // N = 4: (1,1) (1,2) (1,3) (1,4) (2,2) (2,3) (2,4) (3,3) (3,4) (4,4)
+  std::vector<double> ok{1, -1, 0, 0, 2, -1, 0, 2, -1, 1};
+  EXPECT_NO_THROW(dec.decide(std::span<const double>(ok)));
+  auto bad = ok;
+  bad[2] = 0.5;
+  try {
+    dec.decide(std::span<const double>(bad));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("(1, 3)"), std::string::npos) << e.what();
+  }
+  bad = ok;
+  bad[4] = 3;
+  try {
+    dec.decide(std::span<const double>(bad));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("(2, 2)"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Decider, VectorGraphAndBatchPathsAgree) {
+  const Model model = test::random_model(10, {24}, 3);
+  const auto graphs = graph_zoo(10, 700, 19);
+  Decider single(model), batch(model, {}, 64);
+  std::vector<Decision> out(graphs.size());
+  batch.decide_batch(std::span<const pinning::Graph>(graphs), out);
+  std::vector<float> v(model.input_size());
+  for (std::size_t k = 0; k < graphs.size(); ++k) {
+    const Decision& a = single.decide(graphs[k]);
+    EXPECT_EQ(a.pinning, out[k].pinning) << k;
+    pinning::vectorize_laplacian(graphs[k], v.data());
+    const Decision& b = single.decide(std::span<const float>(v));
+    EXPECT_EQ(b.pinning, out[k].pinning) << k;
+    EXPECT_EQ(b.feasible, out[k].feasible);
+  }
+}
+
+TEST(Decider, OneDeciderPerThreadOnASharedConstModel) {
+  const Model model = test::random_model(10, {24}, 3);
+  const auto graphs = graph_zoo(10, 2000, 23);
+  std::vector<pinning::PinSet> expect;
+  {
+    Decider d(model);
+    for (const auto& g : graphs) expect.push_back(d.decide(g).pinning);
+  }
+  std::vector<int> mismatches(4, 0);
+  std::vector<std::thread> pool;
+  for (int t = 0; t < 4; ++t)
+    pool.emplace_back([&, t] {
+      Decider d(model);
+      for (std::size_t k = t; k < graphs.size(); k += 2)
+        if (d.decide(graphs[k]).pinning != expect[k]) ++mismatches[t];
+    });
+  for (auto& th : pool) th.join();
+  for (int m : mismatches) EXPECT_EQ(m, 0);
+}
+
+TEST(Decider, BadOptionsThrow) {
+  const Model model = test::random_model(10, {8}, 1);
+  DecideOptions o;
+  o.threshold = 1.5f;
+  EXPECT_THROW(Decider(model, o), std::invalid_argument);
+  o = {};
+  o.search_budget = -1;
+  EXPECT_THROW(Decider(model, o), std::invalid_argument);
+}

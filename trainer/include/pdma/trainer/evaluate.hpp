@@ -1,0 +1,70 @@
+// Evaluation of a model on labelled samples (issue 4, section 4): raw and certified decoding against the labels,
+// per-cardinality breakdown, cardinality confusion, decision latency, batch throughput, and the exact solver's
+// latency on the same graphs.
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <string>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "pdma/infer/decide.hpp"
+#include "pdma/infer/model.hpp"
+#include "pdma/trainer/trainer.hpp"
+
+namespace pdma::trainer {
+
+struct EvaluateOptions {
+  infer::DecideOptions certified;   ///< decoding = certified is forced
+  std::size_t max_samples = 0;      ///< 0 = all
+  std::size_t latency_samples = 5000;  ///< graphs timed one decision at a time (0 = no timing)
+  std::size_t solver_samples = 1000;   ///< graphs the exact solver is timed on (0 = none)
+  std::size_t batch = 256;          ///< batch size of the throughput measurement
+};
+
+/// Counts for one label cardinality.
+struct CardinalityRow {
+  std::size_t samples = 0, exact = 0, cardinality_optimal = 0, feasible = 0;
+};
+
+struct DecodingMetrics {
+  std::size_t samples = 0;
+  double exact_set = 0;             ///< share whose set equals the label
+  double cardinality_optimal = 0;   ///< share feasible with the label's cardinality (or fewer)
+  double feasible = 0;              ///< share meeting rho* (Cholesky)
+  double repaired = 0;              ///< share changed by the certified decoder
+  double rate_ratio_mean = 0;       ///< mean of rate(decided) / rate(label)
+  double rate_ratio_min = 0;
+  double rate_ratio_mean_card_optimal = 0;  ///< same, over the cardinality-optimal decisions only
+  std::map<int, CardinalityRow> by_cardinality;            ///< label cardinality -> counts
+  std::map<std::pair<int, int>, std::size_t> confusion;    ///< (label cardinality, decided cardinality) -> count
+};
+
+/// Latency percentiles in seconds.
+struct Latency {
+  std::size_t samples = 0;
+  double p50 = 0, p99 = 0, mean = 0;
+};
+
+struct EvaluationReport {
+  int n_agents = 0;
+  std::string model, dataset;
+  DecodingMetrics raw, certified;
+  Latency forward;                    ///< the network alone
+  Latency certified_decision;         ///< decide(graph): forward + certified decoding + rate
+  Latency certified_decision_no_rate; ///< the same without the eigen-solve for the rate
+  Latency raw_decision;               ///< forward + threshold + one Cholesky check + rate
+  double batch_decisions_per_s = 0;   ///< decide_batch, certified, with rate
+  Latency exact_solver;               ///< pinning::ExactSolver::solve on the same graphs
+};
+
+/// Evaluates `model` on `data` (labels must be for the same N and gains).
+EvaluationReport evaluate(const infer::Model& model, const TrainingData& data, const EvaluateOptions& options = {});
+
+nlohmann::json to_json(const EvaluationReport& report);
+/// A human-readable multi-line report.
+std::string to_text(const EvaluationReport& report);
+
+}  // namespace pdma::trainer

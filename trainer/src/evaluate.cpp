@@ -1,0 +1,280 @@
+#include "pdma/trainer/evaluate.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "pdma/pinning/error.hpp"
+#include "pdma/pinning/graph.hpp"
+#include "pdma/pinning/solver.hpp"
+
+namespace pdma::trainer {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+Latency percentiles(std::vector<double> t) {
+  Latency l;
+  l.samples = t.size();
+  if (t.empty()) return l;
+  std::sort(t.begin(), t.end());
+  auto at = [&](double q) { return t[std::min(t.size() - 1, static_cast<std::size_t>(q * (t.size() - 1) + 0.5))]; };
+  l.p50 = at(0.5);
+  l.p99 = at(0.99);
+  double s = 0;
+  for (double x : t) s += x;
+  l.mean = s / t.size();
+  return l;
+}
+
+struct Accumulator {
+  DecodingMetrics m;
+  double ratio_sum = 0, ratio_opt_sum = 0;
+  std::size_t opt = 0, exact = 0, feasible = 0, repaired = 0;
+  double ratio_min = std::numeric_limits<double>::infinity();
+
+  void add(const infer::Decision& d, const std::uint8_t* label, int k_label, double rate_label, int n) {
+    bool same = true;
+    for (int i = 0; i < n; ++i) same = same && ((d.mask[i] != 0) == (label[i] != 0));
+    const int k = static_cast<int>(d.pinning.size());
+    const bool card_opt = d.feasible && k <= k_label;
+    const double ratio = rate_label > 0 ? d.rate / rate_label : 0.0;
+    ++m.samples;
+    exact += same;
+    feasible += d.feasible;
+    opt += card_opt;
+    repaired += d.repaired;
+    ratio_sum += ratio;
+    ratio_min = std::min(ratio_min, ratio);
+    if (card_opt) ratio_opt_sum += ratio;
+    auto& row = m.by_cardinality[k_label];
+    ++row.samples;
+    row.exact += same;
+    row.cardinality_optimal += card_opt;
+    row.feasible += d.feasible;
+    ++m.confusion[{k_label, k}];
+  }
+  DecodingMetrics done() {
+    const double s = std::max<std::size_t>(1, m.samples);
+    m.exact_set = exact / s;
+    m.feasible = feasible / s;
+    m.cardinality_optimal = opt / s;
+    m.repaired = repaired / s;
+    m.rate_ratio_mean = ratio_sum / s;
+    m.rate_ratio_min = m.samples ? ratio_min : 0.0;
+    m.rate_ratio_mean_card_optimal = opt ? ratio_opt_sum / opt : 0.0;
+    return m;
+  }
+};
+
+nlohmann::json metrics_json(const DecodingMetrics& m) {
+  nlohmann::json by = nlohmann::json::array();
+  for (const auto& [k, r] : m.by_cardinality)
+    by.push_back({{"cardinality", k}, {"samples", r.samples},
+                  {"exact_set", r.samples ? double(r.exact) / r.samples : 0.0},
+                  {"cardinality_optimal", r.samples ? double(r.cardinality_optimal) / r.samples : 0.0},
+                  {"feasible", r.samples ? double(r.feasible) / r.samples : 0.0}});
+  nlohmann::json conf = nlohmann::json::array();
+  for (const auto& [kk, c] : m.confusion) conf.push_back({{"label", kk.first}, {"decided", kk.second}, {"count", c}});
+  return {{"samples", m.samples},
+          {"exact_set", m.exact_set},
+          {"cardinality_optimal", m.cardinality_optimal},
+          {"feasible", m.feasible},
+          {"repaired", m.repaired},
+          {"rate_ratio_mean", m.rate_ratio_mean},
+          {"rate_ratio_min", m.rate_ratio_min},
+          {"rate_ratio_mean_cardinality_optimal", m.rate_ratio_mean_card_optimal},
+          {"by_cardinality", by},
+          {"cardinality_confusion", conf}};
+}
+
+nlohmann::json latency_json(const Latency& l) {
+  return {{"samples", l.samples}, {"p50_us", l.p50 * 1e6}, {"p99_us", l.p99 * 1e6}, {"mean_us", l.mean * 1e6}};
+}
+
+}  // namespace
+
+EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in, const EvaluateOptions& options) {
+  data_in.check();
+  if (data_in.n_agents != model.n_agents())
+    throw InputError("the dataset " + data_in.name + " has N = " + std::to_string(data_in.n_agents) +
+                     " agents, the model " + model.source() + " is for N = " + std::to_string(model.n_agents()));
+  const auto& mp = model.decision();
+  const auto& dp = data_in.params;
+  if (std::abs(mp.control_gain - dp.control_gain) > 1e-12 * dp.control_gain ||
+      std::abs(mp.pinning_gain - dp.pinning_gain) > 1e-12 * dp.pinning_gain ||
+      std::abs(mp.rho_star - dp.rho_star) > 1e-12 * dp.rho_star)
+    throw InputError("the dataset " + data_in.name + " was labelled with other gains or rho* than the model " +
+                     model.source() + " decides for");
+  const int n = model.n_agents(), d = model.input_size();
+  const std::size_t S = options.max_samples > 0 ? std::min(options.max_samples, data_in.size()) : data_in.size();
+  EvaluationReport rep;
+  rep.n_agents = n;
+  rep.model = model.source();
+  rep.dataset = data_in.name;
+
+  infer::DecideOptions raw_opt = options.certified;
+  raw_opt.decoding = infer::Decoding::raw;
+  raw_opt.compute_rate = true;
+  infer::DecideOptions cert_opt = options.certified;
+  cert_opt.decoding = infer::Decoding::certified;
+  cert_opt.compute_rate = true;
+  infer::Decider raw(model, raw_opt), cert(model, cert_opt);
+  Accumulator acc_raw, acc_cert;
+  for (std::size_t s = 0; s < S; ++s) {
+    std::span<const float> v(data_in.laplacian.data() + s * d, d);
+    const std::uint8_t* label = data_in.pinning.data() + s * n;
+    acc_raw.add(raw.decide(v), label, data_in.cardinality[s], data_in.rate[s], n);
+    acc_cert.add(cert.decide(v), label, data_in.cardinality[s], data_in.rate[s], n);
+  }
+  rep.raw = acc_raw.done();
+  rep.certified = acc_cert.done();
+
+  const std::size_t T = std::min(options.latency_samples, S);
+  if (T > 0) {
+    std::vector<pinning::Graph> graphs;
+    graphs.reserve(T);
+    std::vector<double> buf(d);
+    for (std::size_t s = 0; s < T; ++s) {
+      for (int i = 0; i < d; ++i) buf[i] = data_in.laplacian[s * d + i];
+      graphs.push_back(pinning::graph_from_laplacian_vector(buf.data(), buf.size()));
+    }
+    auto time_decider = [&](infer::Decider& dec) {
+      std::vector<double> t(T);
+      for (std::size_t s = 0; s < std::min<std::size_t>(T, 200); ++s) dec.decide(graphs[s]);  // warm-up
+      for (std::size_t s = 0; s < T; ++s) {
+        const auto t0 = Clock::now();
+        dec.decide(graphs[s]);
+        t[s] = std::chrono::duration<double>(Clock::now() - t0).count();
+      }
+      return percentiles(std::move(t));
+    };
+    infer::DecideOptions no_rate = cert_opt;
+    no_rate.compute_rate = false;
+    infer::Decider cert_no_rate(model, no_rate);
+    rep.certified_decision = time_decider(cert);
+    rep.certified_decision_no_rate = time_decider(cert_no_rate);
+    rep.raw_decision = time_decider(raw);
+    {
+      std::vector<float> scratch(model.scratch_size()), out(n);
+      std::vector<double> t(T);
+      for (std::size_t s = 0; s < T; ++s) {
+        const auto t0 = Clock::now();
+        model.forward(data_in.laplacian.data() + s * d, out.data(), scratch.data());
+        t[s] = std::chrono::duration<double>(Clock::now() - t0).count();
+      }
+      rep.forward = percentiles(std::move(t));
+    }
+    {
+      infer::Decider batch(model, cert_opt, options.batch);
+      std::vector<infer::Decision> out(T);
+      batch.decide_batch(data_in.laplacian.data(), T, out);  // warm-up and sizing
+      const auto t0 = Clock::now();
+      batch.decide_batch(data_in.laplacian.data(), T, out);
+      rep.batch_decisions_per_s = T / std::chrono::duration<double>(Clock::now() - t0).count();
+    }
+    const std::size_t E = std::min(options.solver_samples, T);
+    if (E > 0) {
+      const pinning::ExactSolver solver(model.decision());
+      std::vector<double> t(E);
+      for (std::size_t s = 0; s < E; ++s) {
+        const auto t0 = Clock::now();
+        const auto r = solver.solve(graphs[s]);
+        t[s] = std::chrono::duration<double>(Clock::now() - t0).count();
+        if (r.cardinality < 0) throw std::logic_error("unreachable");
+      }
+      rep.exact_solver = percentiles(std::move(t));
+    }
+  }
+  return rep;
+}
+
+nlohmann::json to_json(const EvaluationReport& r) {
+  return {{"model", r.model},
+          {"dataset", r.dataset},
+          {"n_agents", r.n_agents},
+          {"raw", metrics_json(r.raw)},
+          {"certified", metrics_json(r.certified)},
+          {"latency", {{"forward", latency_json(r.forward)},
+                       {"certified_decision", latency_json(r.certified_decision)},
+                       {"certified_decision_no_rate", latency_json(r.certified_decision_no_rate)},
+                       {"raw_decision", latency_json(r.raw_decision)},
+                       {"exact_solver", latency_json(r.exact_solver)}}},
+          {"batch_decisions_per_s", r.batch_decisions_per_s}};
+}
+
+std::string to_text(const EvaluationReport& r) {
+  std::ostringstream o;
+  char line[256];
+  o << "model   " << r.model << "\ndataset " << r.dataset << " (N = " << r.n_agents << ", " << r.raw.samples
+    << " samples)\n\n";
+  o << "                         raw        certified\n";
+  auto row = [&](const char* name, double a, double b) {
+    std::snprintf(line, sizeof line, "  %-22s %8.4f   %8.4f\n", name, a, b);
+    o << line;
+  };
+  row("exact set", r.raw.exact_set, r.certified.exact_set);
+  row("cardinality optimal", r.raw.cardinality_optimal, r.certified.cardinality_optimal);
+  row("feasible", r.raw.feasible, r.certified.feasible);
+  row("rate ratio mean", r.raw.rate_ratio_mean, r.certified.rate_ratio_mean);
+  row("rate ratio min", r.raw.rate_ratio_min, r.certified.rate_ratio_min);
+  row("repaired", r.raw.repaired, r.certified.repaired);
+  o << "\nper label cardinality (raw exact / raw feasible | certified card-optimal / certified exact)\n";
+  for (const auto& [k, c] : r.certified.by_cardinality) {
+    const auto& rr = r.raw.by_cardinality.at(k);
+    std::snprintf(line, sizeof line, "  k=%-3d %8zu samples   %.4f / %.4f | %.4f / %.4f\n", k, c.samples,
+                  double(rr.exact) / rr.samples, double(rr.feasible) / rr.samples,
+                  double(c.cardinality_optimal) / c.samples, double(c.exact) / c.samples);
+    o << line;
+  }
+  auto confusion = [&](const char* name, const DecodingMetrics& m) {
+    o << "\ncardinality confusion, " << name << " (rows: label, columns: decided)\n";
+    int kmax = 0;
+    for (const auto& [kk, c] : m.confusion) kmax = std::max({kmax, kk.first, kk.second});
+    o << "       ";
+    for (int k = 0; k <= kmax; ++k) {
+      std::snprintf(line, sizeof line, "%8d", k);
+      o << line;
+    }
+    o << "\n";
+    for (const auto& [k, row_] : m.by_cardinality) {
+      std::snprintf(line, sizeof line, "  %-4d ", k);
+      o << line;
+      for (int j = 0; j <= kmax; ++j) {
+        auto it = m.confusion.find({k, j});
+        std::snprintf(line, sizeof line, "%8zu", it == m.confusion.end() ? std::size_t{0} : it->second);
+        o << line;
+      }
+      o << "\n";
+    }
+  };
+  confusion("raw", r.raw);
+  confusion("certified", r.certified);
+  if (r.certified_decision.samples) {
+    o << "\nlatency (one core, " << r.certified_decision.samples << " graphs)      p50 (us)   p99 (us)\n";
+    auto lat = [&](const char* name, const Latency& l) {
+      std::snprintf(line, sizeof line, "  %-32s %9.3f  %9.3f\n", name, l.p50 * 1e6, l.p99 * 1e6);
+      o << line;
+    };
+    lat("forward pass", r.forward);
+    lat("certified decision", r.certified_decision);
+    lat("certified decision, no rate", r.certified_decision_no_rate);
+    lat("raw decision", r.raw_decision);
+    lat("exact solver", r.exact_solver);
+    std::snprintf(line, sizeof line, "  batch throughput (certified)     %.0f decisions/s\n", r.batch_decisions_per_s);
+    o << line;
+    if (r.certified_decision.p50 > 0) {
+      std::snprintf(line, sizeof line, "  exact solver / certified decision (p50): %.0fx\n",
+                    r.exact_solver.p50 / r.certified_decision.p50);
+      o << line;
+    }
+  }
+  return o.str();
+}
+
+}  // namespace pdma::trainer
