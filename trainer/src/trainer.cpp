@@ -386,7 +386,7 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
 
   TrainResult result{infer::Model(1, {0.0f}, {1.0f}, {infer::DenseLayer{1, 1, infer::Activation::sigmoid, {0.0f}, {0.0f}}},
                                   pinning::RateParams{}),
-                     {}, {}, 0, {}, 0.0};
+                     {}, {}, 0, {}, 0.0, 0.0};
   result.split = split_by_graph(data, config.validation_fraction, config.test_fraction, config.seed);
   const Split& split = result.split;
   if (split.train.empty() || split.validation.empty())
@@ -417,11 +417,15 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
   Mlp<float> best = net;
   double best_score = std::numeric_limits<double>::infinity();
   int since_best = 0;
-  std::vector<Workspace<float>> ws(threads);
-  std::vector<Matrix<float>> Xs(threads), Ys(threads);
-  std::vector<double> loss_part(threads);
-  std::vector<std::uint32_t> order = split.train;
+  // Each batch is cut into fixed blocks of kBlock columns whose gradients are summed in block order: the result
+  // does not depend on the thread count.
+  constexpr std::size_t kBlock = 64;
   const std::size_t B = static_cast<std::size_t>(config.batch_size);
+  const std::size_t max_blocks = (B + kBlock - 1) / kBlock;
+  std::vector<Workspace<float>> ws(max_blocks);
+  std::vector<Matrix<float>> Xs(max_blocks), Ys(max_blocks);
+  std::vector<double> loss_part(max_blocks);
+  std::vector<std::uint32_t> order = split.train;
   double train_seconds = 0;
   std::size_t trained_samples = 0;
 
@@ -441,22 +445,22 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
     for (std::size_t start = 0; start < order.size(); start += B) {
       const std::size_t b = std::min(B, order.size() - start);
       const float scale = 1.0f / static_cast<float>(b * n);
-      const int used = static_cast<int>(std::min<std::size_t>(threads, b));
-#pragma omp parallel for schedule(static, 1) num_threads(used)
-      for (int t = 0; t < used; ++t) {
-        const std::size_t lo = b * t / used, hi = b * (t + 1) / used;
+      const int blocks = static_cast<int>((b + kBlock - 1) / kBlock);
+#pragma omp parallel for schedule(static, 1) num_threads(std::min(threads, blocks))
+      for (int t = 0; t < blocks; ++t) {
+        const std::size_t lo = t * kBlock, hi = std::min(b, lo + kBlock);
         gather(data, targets, order.data() + start + lo, hi - lo, mean, inv_std, Xs[t], Ys[t]);
         forward(net, Xs[t], ws[t]);
         loss_part[t] = bce_with_logits<float>(ws[t].Z.back(), Ys[t], scale, ws[t].dZ);
         backward(net, Xs[t], ws[t]);
       }
-      for (int t = 1; t < used; ++t)
+      for (int t = 1; t < blocks; ++t)
         for (std::size_t l = 0; l < net.layers(); ++l) {
           ws[0].dW[l] += ws[t].dW[l];
           ws[0].db[l] += ws[t].db[l];
         }
       double batch_loss = 0;
-      for (int t = 0; t < used; ++t) batch_loss += loss_part[t];
+      for (int t = 0; t < blocks; ++t) batch_loss += loss_part[t];
       epoch_loss += batch_loss;
       ++batches;
       adam.update(net, ws[0].dW, ws[0].db, static_cast<float>(lr), static_cast<float>(config.weight_decay));
@@ -492,6 +496,7 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
   const Metrics test = evaluate_split(net, data, targets, split.test, mean, inv_std, config.threshold, threads);
   result.metrics = {{"validation", metrics_json(val)}, {"test", metrics_json(test)}};
   result.train_seconds = since(t_start);
+  result.train_samples_per_s = trained_samples / std::max(train_seconds, 1e-9);
 
   // Test vectors: evenly spaced samples of the held-out split (validation when there is no test split), with the
   // scores of this trainer's own batched forward pass.
@@ -529,12 +534,14 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
   // Test indices as a checksum so a user can tell whether two models held out the same graphs.
   infer::Sha256 split_hash;
   split_hash.update(split.test.data(), split.test.size() * sizeof(std::uint32_t));
+  // The model file holds nothing that depends on the run's timing or thread count: same seed, same bytes.
+  nlohmann::json saved_config = config.to_json();
+  saved_config.erase("threads");
   nlohmann::json training = {
       {"dataset", {{"name", data.name}, {"sha256", data.hash}, {"seed", data.seed}, {"labeler", data.labeler},
                    {"samples", data.size()}}},
       {"seed", config.seed},
-      {"threads", threads},
-      {"config", config.to_json()},
+      {"config", saved_config},
       {"split", {{"by", "unique_graph"},
                  {"seed", config.seed},
                  {"validation_fraction", config.validation_fraction},
@@ -546,8 +553,6 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
                  {"test_indices_sha256", split_hash.hex()}}},
       {"epochs_run", result.history.size()},
       {"best_epoch", result.best_epoch},
-      {"train_seconds", result.train_seconds},
-      {"train_samples_per_s", trained_samples / std::max(train_seconds, 1e-9)},
       {"metrics", result.metrics},
       {"pdma_version", kVersion}};
   result.model = infer::Model(n, mean, stdv, std::move(layers), data.params, config.threshold, std::move(training),

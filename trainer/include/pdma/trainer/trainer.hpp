@@ -116,7 +116,8 @@ struct TrainResult {
   Split split;
   int best_epoch = 0;
   nlohmann::json metrics;      ///< final validation and test metrics (also in model.training())
-  double train_seconds = 0;
+  double train_seconds = 0;         ///< wall time of train()
+  double train_samples_per_s = 0;   ///< training samples per second over all epochs (forward + backward + update)
 };
 
 /// Called after every epoch (e.g. to print progress); silent by default.
