@@ -1,2 +1,4 @@
 # Tests of pdma::simulation (integrator, scenarios, policy engine, run file, summary, plot).
 pdma_add_test(simulation_integrator_test SOURCES integrator_test.cpp LIBS pdma::simulation)
+pdma_add_test(simulation_scenario_test SOURCES scenario_test.cpp LIBS pdma::simulation)
+pdma_add_test(simulation_policy_test SOURCES policy_test.cpp LIBS pdma::simulation)
