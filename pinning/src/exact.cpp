@@ -26,30 +26,73 @@ namespace {
 
 class ExactSearch {
  public:
-  ExactSearch(const Graph& g, const RateParams& p)
-      : n_(g.n_agents()), c_(p.pinning_gain), a_(static_cast<std::size_t>(n_) * n_), r_(a_.size()), s_(n_, 0),
-        best_(n_, 0), comp_last_(n_, -1), comp_of_(n_), comp_pins_(n_, 0) {
+  /// Loads a graph; storage is reused between calls (one search object per thread).
+  void reset(const Graph& g, const RateParams& p) {
+    n_ = g.n_agents();
+    nn_ = static_cast<std::size_t>(n_) * n_;
+    c_ = p.pinning_gain;
+    mu_feasible_ = detail::feasibility_shift(p);
+    for (auto* v : {&a_, &lf_, &w_, &wl_}) v->resize(nn_);
+    t_mats_.resize(nn_ * (n_ + 1));
+    for (auto* v : {&d_, &x_, &y_, &wd_}) v->resize(n_);
+    sum_.resize(n_ + 1);
+    s_.assign(n_, 0);
+    best_.assign(n_, 0);
+    comp_of_.assign(n_, -1);
+    comp_last_.assign(n_, -1);
+    comp_pins_.assign(n_, 0);
+    nodes_ = eigen_solves_ = certificates_ = 0;
+    best_lambda_ = 0.0;
     for (int i = 0; i < n_; ++i)
       for (int j = 0; j < n_; ++j)
         a_[idx(i, j)] = i == j ? static_cast<double>(g.degree(i)) : (g.has_edge(i, j) ? -1.0 : 0.0);
-    comp_of_ = g.component_labels();
-    for (int i = 0; i < n_; ++i) comp_last_[comp_of_[i]] = i;
+    // Connected components (labels in order of each component's smallest agent).
     n_comp_ = 0;
-    for (int c : comp_of_) n_comp_ = std::max(n_comp_, c + 1);
-    mu_feasible_ = detail::feasibility_shift(p);
+    stack_.clear();
+    for (int r = 0; r < n_; ++r) {
+      if (comp_of_[r] >= 0) continue;
+      comp_of_[r] = n_comp_;
+      stack_.push_back(r);
+      while (!stack_.empty()) {
+        const int u = stack_.back();
+        stack_.pop_back();
+        const double* row = &a_[idx(u, 0)];
+        for (int v = 0; v < n_; ++v)
+          if (row[v] != 0.0 && v != u && comp_of_[v] < 0) {
+            comp_of_[v] = n_comp_;
+            stack_.push_back(v);
+          }
+      }
+      ++n_comp_;
+    }
+    for (int i = 0; i < n_; ++i) comp_last_[comp_of_[i]] = i;
   }
 
   int n_components() const { return n_comp_; }
   std::int64_t nodes() const { return nodes_; }
-  std::int64_t eigen_solves() const { return eigen_solves_; }
+  std::int64_t eigen_solves() const { return eigen_solves_ + certificates_; }
+
+  /// A lower bound on k*: the Rayleigh quotient of the indicator x of a component W gives
+  /// lambda_min <= (x^T L x + C |S & W|) / |W| = C |S & W| / |W|, so W needs at least mu* |W| / C pins.
+  int cardinality_lower_bound() const {
+    std::vector<int> size(n_comp_, 0);
+    for (int c : comp_of_) ++size[c];
+    int k = 0;
+    for (int w : size) {
+      // Smallest integer q >= 1 with C q / |W| >= mu_feasible, with a relative slack that can only weaken it.
+      const double q = mu_feasible_ * w / c_ * (1.0 - 1e-9);
+      k += std::max(1, static_cast<int>(std::ceil(q)));
+    }
+    return std::min(k, n_);
+  }
 
   /// Searches the k-sets; true when one is feasible (then best_set() / best_lambda() hold the optimum of size k).
   bool run(int k) {
     k_ = k;
-    t_ = mu_feasible_;
     found_ = false;
     cut_ = n_;
     std::fill(comp_pins_.begin(), comp_pins_.end(), 0);
+    set_threshold(mu_feasible_);
     dfs(0, 0);
     return found_;
   }
@@ -62,6 +105,7 @@ class ExactSearch {
   }
   double best_lambda() const { return best_lambda_; }
 
+  /// lambda_min(L + C Psi_S) by the symmetric eigen-solver (the reference; used as a fallback only).
   double lambda_of(const std::vector<std::uint8_t>& s) {
     ++eigen_solves_;
     if (n_ == 1) return a_[0] + (s[0] ? c_ : 0.0);
@@ -74,46 +118,147 @@ class ExactSearch {
 
  private:
   std::size_t idx(int i, int j) const { return static_cast<std::size_t>(i) * n_ + j; }
+  double* tmat(int depth) { return t_mats_.data() + static_cast<std::size_t>(depth) * nn_; }
 
-  // Off-diagonal part of row i of the factor of M(t) from rows 0..i-1; returns the pivot without the pin, d0.
-  double factor_row(int i) {
-    double* ri = &r_[idx(i, 0)];
-    const double* ai = &a_[idx(i, 0)];
-    double d = ai[i] - t_;
-    for (int j = 0; j < i; ++j) {
-      const double* rj = &r_[idx(j, 0)];
-      double x = ai[j];
-      for (int q = 0; q < j; ++q) x -= ri[q] * rj[q];
-      x /= rj[j];
-      ri[j] = x;
-      d -= x * x;
-    }
-    return d;
+  // T_0 = L - t I (lower triangle). T_i is the Schur complement of M_S(t) after eliminating agents 0..i-1;
+  // a pin on agent j >= i only adds C to T_i(j, j), so T_i does not depend on pins of agents >= i.
+  void set_threshold(double t) {
+    t_ = t;
+    double* t0 = tmat(0);
+    for (int i = 0; i < n_; ++i)
+      for (int j = 0; j <= i; ++j) t0[idx(i, j)] = a_[idx(i, j)] - (i == j ? t : 0.0);
+    sum_[0] = -t * n_;  // the rows of L sum to zero
   }
 
-  double pivot_without_pin(int i) const {
-    const double* ri = &r_[idx(i, 0)];
-    double d = a_[idx(i, i)] - t_;
-    for (int q = 0; q < i; ++q) d -= ri[q] * ri[q];
-    return d;
+  // Eliminates agent i with pivot d > 0: T_{i+1} = T_i - T_i(:, i) T_i(i, :) / d (lower triangle of rows > i);
+  // keeps the LDL^T factor column of agent i.
+  void eliminate(int i, double d) {
+    const double* ti = tmat(i);
+    double* tn = tmat(i + 1);
+    const double inv = 1.0 / d;
+    d_[i] = d;
+    for (int j = i + 1; j < n_; ++j) lf_[idx(j, i)] = ti[idx(j, i)] * inv;
+    double off = 0.0, diag = 0.0;
+    for (int j = i + 1; j < n_; ++j) {
+      const double f = ti[idx(j, i)];
+      const double* src = ti + idx(j, 0);
+      double* dst = tn + idx(j, 0);
+      const double* col = lf_.data();
+      for (int l = i + 1; l < j; ++l) {
+        dst[l] = src[l] - f * col[idx(l, i)];
+        off += dst[l];
+      }
+      dst[j] = src[j] - f * lf_[idx(j, i)];
+      diag += dst[j];
+    }
+    sum_[i + 1] = diag + 2.0 * off;
+  }
+
+  // lambda_min(M_S) at a leaf, where the LDL^T factor of M_S - t I (positive definite) is at hand. Two steps of
+  // inverse iteration with that factor, then Rayleigh-quotient iteration (unpivoted LDL^T of M_S - rho I). Every
+  // rho is the Rayleigh quotient of a vector, hence an upper bound on lambda_min; the result is accepted only when
+  // M_S - rho (1 - 1e-14) I is positive definite (a lower bound), else the eigen-solver decides.
+  double leaf_lambda() {
+    const double inv = 1.0 / std::sqrt(static_cast<double>(n_));
+    for (int i = 0; i < n_; ++i) x_[i] = inv;  // lambda_min's eigenvector is positive on a connected component
+    for (int it = 0; it < 2; ++it) {
+      solve_ldl(lf_.data(), d_.data(), x_.data(), y_.data());
+      normalise_into_x();
+    }
+    double rho = rayleigh(x_.data());
+    for (int it = 0; it < 8; ++it) {
+      if (!factor_shifted(rho)) break;  // an exactly singular M_S - rho I: rho is an eigenvalue
+      solve_ldl(wl_.data(), wd_.data(), x_.data(), y_.data());
+      if (!normalise_into_x()) break;
+      const double next = rayleigh(x_.data());
+      const bool settled = std::abs(next - rho) <= 1e-15 * std::abs(rho);
+      rho = std::min(rho, next);
+      if (settled) break;
+    }
+    if (certify_above(rho * (1.0 - 1e-14))) return rho;
+    return lambda_of(s_);
+  }
+
+  // y = (L D L^T)^{-1} x for a unit lower factor l (row-major, strict lower part) and pivots d.
+  void solve_ldl(const double* l, const double* d, const double* x, double* y) const {
+    for (int i = 0; i < n_; ++i) {
+      const double* li = l + idx(i, 0);
+      double v = x[i];
+      for (int q = 0; q < i; ++q) v -= li[q] * y[q];
+      y[i] = v;
+    }
+    for (int i = 0; i < n_; ++i) y[i] /= d[i];
+    for (int i = n_ - 1; i >= 0; --i) {
+      double v = y[i];
+      for (int q = i + 1; q < n_; ++q) v -= l[idx(q, i)] * y[q];
+      y[i] = v;
+    }
+  }
+
+  // x = y / |y|; false when y is not finite or zero.
+  bool normalise_into_x() {
+    double yy = 0.0;
+    for (int i = 0; i < n_; ++i) yy += y_[i] * y_[i];
+    if (!(yy > 0.0) || !std::isfinite(yy)) return false;
+    const double norm = 1.0 / std::sqrt(yy);
+    for (int i = 0; i < n_; ++i) x_[i] = y_[i] * norm;
+    return true;
+  }
+
+  // x^T M_S x for a unit vector x.
+  double rayleigh(const double* x) const {
+    double q = 0.0;
+    for (int i = 0; i < n_; ++i) {
+      double row = (a_[idx(i, i)] + (s_[i] ? c_ : 0.0)) * x[i];
+      for (int j = 0; j < n_; ++j)
+        if (j != i) row += a_[idx(i, j)] * x[j];
+      q += x[i] * row;
+    }
+    return q;
+  }
+
+  // Unpivoted LDL^T of M_S - sigma I into wl_, wd_; false on a zero or non-finite pivot.
+  bool factor_shifted(double sigma) {
+    for (int i = 0; i < n_; ++i)
+      for (int j = 0; j <= i; ++j) w_[idx(i, j)] = a_[idx(i, j)] + (i == j ? (s_[i] ? c_ : 0.0) - sigma : 0.0);
+    for (int i = 0; i < n_; ++i) {
+      const double d = w_[idx(i, i)];
+      if (d == 0.0 || !std::isfinite(d)) return false;
+      wd_[i] = d;
+      const double invd = 1.0 / d;
+      for (int j = i + 1; j < n_; ++j) wl_[idx(j, i)] = w_[idx(j, i)] * invd;
+      for (int j = i + 1; j < n_; ++j) {
+        const double f = w_[idx(j, i)];
+        for (int l = i + 1; l <= j; ++l) w_[idx(j, l)] -= f * wl_[idx(l, i)];
+      }
+    }
+    return true;
+  }
+
+  // True when M_S - sigma I is positive definite (scratch storage; the search state is left intact).
+  bool certify_above(double sigma) {
+    ++certificates_;
+    for (int i = 0; i < n_; ++i)
+      for (int j = 0; j <= i; ++j) w_[idx(i, j)] = a_[idx(i, j)] + (i == j ? (s_[i] ? c_ : 0.0) - sigma : 0.0);
+    return detail::ldl_positive_definite(w_.data(), n_);
   }
 
   void leaf() {
-    const double lam = lambda_of(s_);
+    const double lam = leaf_lambda();
     found_ = true;
     best_ = s_;
     best_lambda_ = lam;
-    // Raise the threshold: only sets better by more than the tie tolerance may replace this one.
-    t_ = lam * (1.0 + detail::kRelTol);
-    // Refactor the current path under the new threshold; the first failing row is where the search resumes.
+    // Raise the threshold: only sets better by more than the tie tolerance may replace this one. Refactor the
+    // current path under it; the first failing pivot is where the search resumes.
+    set_threshold(lam * (1.0 + detail::kRelTol));
     int f = n_;
     for (int i = 0; i < n_; ++i) {
-      const double d = factor_row(i) + (s_[i] ? c_ : 0.0);
+      const double d = tmat(i)[idx(i, i)] + (s_[i] ? c_ : 0.0);
       if (!(d > 0.0)) {
         f = i;
         break;
       }
-      r_[idx(i, i)] = std::sqrt(d);
+      eliminate(i, d);
     }
     cut_ = std::min(f, n_ - 1);
   }
@@ -126,41 +271,61 @@ class ExactSearch {
     }
     const int need = k_ - used;
     const int remaining = n_ - i;
-    double d0 = factor_row(i);
+    const double* ti = tmat(i);
+    // Look-ahead: Schur-complement diagonals only fall as agents are eliminated, so an agent j >= i with
+    // T_i(j, j) <= 0 can only be a positive pivot if pinned; more such agents than pins left, or one that a pin
+    // cannot lift, ends this branch.
+    int forced = 0;
+    for (int j = i; j < n_; ++j) {
+      const double djj = ti[idx(j, j)];
+      if (djj <= 0.0) {
+        if (djj + c_ <= 0.0) return;
+        ++forced;
+      }
+    }
+    if (forced > need) return;
+    // Rayleigh quotient of T_i + C Psi at the all-ones vector of agents i..N-1: at most sum(T_i) + C * need,
+    // which must be positive for any completion to be positive definite.
+    if (sum_[i] + c_ * need <= 0.0) return;
     const int comp = comp_of_[i];
     // The last agent of a component without a pin must be pinned (a component without a pin has lambda = 0).
     const bool must_pin = comp_last_[comp] == i && comp_pins_[comp] == 0;
-    if (need > 0 && d0 + c_ > 0.0) {
+    if (need > 0 && ti[idx(i, i)] + c_ > 0.0) {
       s_[i] = 1;
       ++comp_pins_[comp];
-      r_[idx(i, i)] = std::sqrt(d0 + c_);
+      eliminate(i, ti[idx(i, i)] + c_);
       dfs(i + 1, used + 1);
       --comp_pins_[comp];
       s_[i] = 0;
       if (cut_ < i) return;
       if (cut_ == i) cut_ = n_;
-      d0 = pivot_without_pin(i);  // the threshold may have risen inside the subtree
     }
-    if (need < remaining && !must_pin && d0 > 0.0) {
+    // ti(i, i) may have been refactored under a raised threshold inside the subtree.
+    if (need < remaining && !must_pin && ti[idx(i, i)] > 0.0) {
       s_[i] = 0;
-      r_[idx(i, i)] = std::sqrt(d0);
+      eliminate(i, ti[idx(i, i)]);
       dfs(i + 1, used);
       if (cut_ == i) cut_ = n_;
     }
   }
 
-  int n_;
-  double c_;
-  std::vector<double> a_;  // L, row-major
-  std::vector<double> r_;  // Cholesky factor rows of M(t) along the current path
+  int n_ = 0;
+  std::size_t nn_ = 0;
+  double c_ = 0.0;
+  std::vector<double> a_;       // L, row-major
+  std::vector<double> t_mats_;  // T_0..T_N along the current path, each N x N (lower triangle used)
+  std::vector<double> lf_, d_;  // LDL^T factor of M_S(t) along the current path
+  std::vector<double> sum_;     // sum of all entries of T_i
   std::vector<std::uint8_t> s_, best_;
   std::vector<int> comp_last_, comp_of_, comp_pins_;
+  std::vector<double> x_, y_, w_, wl_, wd_;
+  std::vector<int> stack_;
   int n_comp_ = 0;
   int k_ = 0;
   double t_ = 0.0, mu_feasible_ = 0.0, best_lambda_ = 0.0;
   bool found_ = false;
   int cut_ = 0;
-  std::int64_t nodes_ = 0, eigen_solves_ = 0;
+  std::int64_t nodes_ = 0, eigen_solves_ = 0, certificates_ = 0;
 };
 
 }  // namespace
@@ -178,10 +343,11 @@ PinningResult ExactSolver::solve(const Graph& g, std::uint64_t /*stream*/) const
     throw std::invalid_argument("ExactSolver: N = " + std::to_string(n) + " exceeds max_agents = " +
                                 std::to_string(max_agents_) + " (use the GA for large graphs)");
   const auto t0 = std::chrono::steady_clock::now();
-  ExactSearch search(g, params_);
+  thread_local ExactSearch search;  // reused storage: no allocation per solve once warm
+  search.reset(g, params_);
   PinningResult r;
   bool solved = false;
-  for (int k = std::max(1, search.n_components()); k <= n && !solved; ++k) solved = search.run(k);
+  for (int k = search.cardinality_lower_bound(); k <= n && !solved; ++k) solved = search.run(k);
   if (solved) {
     r.pinning = search.best_set();
     r.lambda_min = search.best_lambda();

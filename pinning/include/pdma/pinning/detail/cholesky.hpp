@@ -33,4 +33,21 @@ inline bool cholesky_in_place(double* a, int n) noexcept {
   return true;
 }
 
+/// Positive-definiteness test by a right-looking LDL^T elimination of the lower triangle of a row-major n x n
+/// matrix (overwritten): true iff every pivot is > 0. Same answer as cholesky_in_place (the pivots of LDL^T are the
+/// squares of Cholesky's diagonal), but without square roots or divisions in the dependency chain.
+inline bool ldl_positive_definite(double* a, int n) noexcept {
+  for (int i = 0; i < n; ++i) {
+    const double d = a[static_cast<long>(i) * n + i];
+    if (!(d > 0.0)) return false;
+    const double inv = 1.0 / d;
+    for (int j = i + 1; j < n; ++j) {
+      double* rj = a + static_cast<long>(j) * n;
+      const double f = rj[i] * inv;
+      for (int l = i + 1; l <= j; ++l) rj[l] -= f * a[static_cast<long>(l) * n + i];
+    }
+  }
+  return true;
+}
+
 }  // namespace pdma::pinning::detail

@@ -1,0 +1,112 @@
+// Pinning solvers on degraded Watts-Strogatz graphs (paper Case 1: Gc = 30, C = 1, rho* = 10).
+//   exact per graph at N = 10, 16, 20; brute force at N = 10 in the same run (the ratio exact / brute force);
+//   GA, greedy and degree per graph at N = 10, 30, 100 with their gap to exact where exact is known.
+// Each benchmark cycles through a fixed, seeded set of graphs; "per graph" = iteration time.
+// Run:  bench_pinning --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "pdma/pinning/solver.hpp"
+#include "pdma/pinning/topology.hpp"
+
+using namespace pdma::pinning;
+
+namespace {
+
+// Degraded WS(n, 4, 0.3) graphs: a connected draw, then a uniformly chosen member of its disruption sequence
+// (connected members only), from seed derive_seed(2026, {n, i}).
+const std::vector<Graph>& graphs(int n, int count) {
+  static std::map<std::pair<int, int>, std::vector<Graph>> cache;
+  auto& v = cache[{n, count}];
+  if (v.empty()) {
+    for (int i = 0; i < count; ++i) {
+      Rng rng(derive_seed(2026, {static_cast<std::uint64_t>(n), static_cast<std::uint64_t>(i)}));
+      const Graph base = connected_watts_strogatz(n, 4, 0.3, rng);
+      const auto seq = disruption_sequence(base, rng, false);
+      v.push_back(seq[rng.uniform_int(seq.size())]);
+    }
+  }
+  return v;
+}
+
+const std::vector<PinningResult>& exact_results(int n, int count) {
+  static std::map<std::pair<int, int>, std::vector<PinningResult>> cache;
+  auto& v = cache[{n, count}];
+  if (v.empty()) {
+    const ExactSolver exact;
+    for (const Graph& g : graphs(n, count)) v.push_back(exact.solve(g));
+  }
+  return v;
+}
+
+void run_solver(benchmark::State& state, const Solver& solver, int n, int count, bool gap) {
+  const auto& gs = graphs(n, count);
+  std::size_t i = 0;
+  std::int64_t evals = 0;
+  for (auto _ : state) {
+    const PinningResult r = solver.solve(gs[i], i);
+    evals += r.evaluations;
+    benchmark::DoNotOptimize(r.lambda_min);
+    i = (i + 1) % gs.size();
+  }
+  state.counters["evals_per_graph"] = benchmark::Counter(static_cast<double>(evals) / state.iterations());
+  if (gap) {  // quality against exact, over every graph of the set (outside the timed loop)
+    const auto& ex = exact_results(n, count);
+    double dk = 0, dl = 0, same_k = 0, same_set = 0;
+    for (std::size_t j = 0; j < gs.size(); ++j) {
+      const PinningResult r = solver.solve(gs[j], j);
+      dk += r.cardinality - ex[j].cardinality;
+      if (r.cardinality == ex[j].cardinality) {
+        dl += ex[j].lambda_min - r.lambda_min;
+        same_k += 1;
+      }
+      same_set += r.pinning == ex[j].pinning;
+    }
+    state.counters["card_gap_mean"] = dk / gs.size();
+    state.counters["same_card_pct"] = 100.0 * same_k / gs.size();
+    state.counters["same_set_pct"] = 100.0 * same_set / gs.size();
+    state.counters["lambda_gap_mean_at_same_card"] = same_k > 0 ? dl / same_k : 0.0;
+  }
+}
+
+void BM_Exact(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  run_solver(state, ExactSolver(), n, n <= 10 ? 1000 : 200, false);
+}
+BENCHMARK(BM_Exact)->Arg(10)->Arg(16)->Arg(20)->Unit(benchmark::kMicrosecond);
+
+void BM_BruteForce(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto& gs = graphs(n, 1000);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(brute_force_solve(gs[i], {}).lambda_min);
+    i = (i + 1) % gs.size();
+  }
+}
+BENCHMARK(BM_BruteForce)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+void BM_Ga(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  run_solver(state, GaSolver({}, GaSettings{}), n, n <= 10 ? 200 : 20, n <= 20);
+}
+BENCHMARK(BM_Ga)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMillisecond);
+
+void BM_Greedy(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  run_solver(state, GreedySolver(), n, n <= 10 ? 1000 : 50, n <= 20);
+}
+BENCHMARK(BM_Greedy)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMicrosecond);
+
+void BM_Degree(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  run_solver(state, DegreeSolver(), n, n <= 10 ? 1000 : 50, n <= 20);
+}
+BENCHMARK(BM_Degree)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
