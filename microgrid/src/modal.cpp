@@ -92,6 +92,8 @@ void ModalAnalysis::compute() {
   removed_ = model_->frozen_states();
   keep_.clear();
   names_.clear();
+  removed_names_.clear();
+  for (int i : removed_) removed_names_.push_back(model_->state_names()[static_cast<std::size_t>(i)]);
   for (int i = 0, f = 0; i < n; ++i) {
     if (f < static_cast<int>(removed_.size()) && removed_[static_cast<std::size_t>(f)] == i) {
       ++f;

@@ -3,6 +3,8 @@
 // the Jacobian's sparsity pattern so that a few passes give the whole matrix).
 #include "pdma/microgrid/model.hpp"
 
+#include "pdma/microgrid/frame.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -170,9 +172,9 @@ void Model::eval(const T* x, T* dx, T* work) const {
     const T* s = x + kDgStates * k;
     const int b = c_.dgs[static_cast<std::size_t>(k)].bus;
     const T cd = cos(s[0]), sd = sin(s[0]);
-    // io_DQ = T(delta) io_dq
-    vb[2 * b] += cd * s[11] - sd * s[12];
-    vb[2 * b + 1] += sd * s[11] + cd * s[12];
+    const Pair<T> io = to_common(cd, sd, s[11], s[12]);  // io_DQ = T(delta) io_dq
+    vb[2 * b] += io.d;
+    vb[2 * b + 1] += io.q;
   }
   for (std::size_t l = 0; l < c_.lines.size(); ++l) {
     const Line& ln = c_.lines[l];
@@ -205,12 +207,13 @@ void Model::eval(const T* x, T* dx, T* work) const {
     const T cd = cos(s[0]), sd = sin(s[0]);
     const T& vbD = vb[2 * dg.bus];
     const T& vbQ = vb[2 * dg.bus + 1];
-    // vb_dq = T(delta)^T vb_DQ
-    const T vbd = cd * vbD + sd * vbQ;
-    const T vbq = -sd * vbD + cd * vbQ;
+    const Pair<T> vbl = to_local(cd, sd, vbD, vbQ);        // vb_dq = T(delta)^T vb_DQ
+    const T& vbd = vbl.d;
+    const T& vbq = vbl.q;
     const T w = wnl - dg.mp * P;                           // eq. (3)
-    const T pt = vbd * iod + vbq * ioq;                    // eq. (1), at the bus
-    const T qt = vbq * iod - vbd * ioq;
+    const Pair<T> pq = power(vbl, Pair<T>{iod, ioq});      // eq. (1), at the bus
+    const T& pt = pq.d;
+    const T& qt = pq.q;
     f[1] = p.omega_c * (pt - P);                           // eq. (2)
     f[2] = p.omega_c * (qt - Q);
     f[0] = k == ref ? T(0.0) : T(wb * (w - wcom));

@@ -41,6 +41,8 @@ class ModalAnalysis {
   const std::vector<int>& retained_states() const { return keep_; }
   /// Model indices of the removed (frozen) states.
   const std::vector<int>& removed_states() const { return removed_; }
+  /// Names of the removed (frozen) states.
+  const std::vector<std::string>& removed_state_names() const { return removed_names_; }
   /// Eigenvalues [1/s], sorted by decreasing real part (ties: increasing imaginary part).
   const Eigen::VectorXcd& eigenvalues() const { return lambda_; }
   /// Damped frequency |Im lambda| / (2 pi) [Hz].
@@ -64,7 +66,7 @@ class ModalAnalysis {
   bool computed_ = false;
   Eigen::MatrixXd A_;
   std::vector<int> keep_, removed_;
-  std::vector<std::string> names_;
+  std::vector<std::string> names_, removed_names_;
   Eigen::VectorXcd lambda_;
   Eigen::MatrixXcd V_, W_;
   Eigen::MatrixXd part_;

@@ -1,0 +1,100 @@
+// `pdma modes`: small-signal analysis of a case at its power-flow steady state, optionally a root locus and a
+// figure. Parses arguments only.
+#include <iostream>
+#include <string>
+
+#include "command.hpp"
+#include "pdma/microgrid/case.hpp"
+#include "pdma/microgrid/modal.hpp"
+#include "pdma/microgrid/model.hpp"
+#include "pdma/microgrid/report.hpp"
+
+namespace {
+
+struct Args {
+  std::string case_file, mode, sweep, plot;
+  bool json = false, csv = false;
+  double from = 0.5, to = 2.0;
+  int steps = 16, rows = 40, top = 3;
+};
+
+void run(const Args& a) {
+  using namespace pdma::microgrid;
+  const Case c = load_case(a.case_file);
+  const ControlMode mode = a.mode.empty() ? c.control : parse_control_mode(a.mode);
+  SweepOptions so;
+  if (!a.sweep.empty()) {
+    so.parameter = parse_sweep_parameter(a.sweep);
+    so.from = a.from;
+    so.to = a.to;
+    so.steps = a.steps;
+    so.mode = mode;
+    so.validate();
+  }
+  OperatingPoint op = operating_point(c, mode);
+  if (!op.ok()) {
+    std::cerr << "pdma modes: " << c.source << ": no steady state (" << op.equilibrium.message << ")\n";
+    pdma::cli::set_exit_code(1);
+    return;
+  }
+  ModalAnalysis ma(*op.model, op.equilibrium.x);
+  ma.compute();
+  std::vector<SweepPoint> pts;
+  if (!a.sweep.empty()) pts = sweep_modes(c, so);
+  if (a.json) {
+    nlohmann::json j;
+    j["case"] = c.name;
+    j["mode"] = to_string(mode);
+    j["equilibrium"] = {{"converged", op.equilibrium.converged}, {"iterations", op.equilibrium.iterations},
+                        {"scaled_residual", op.equilibrium.residual}};
+    j["analysis"] = modes_json(ma, a.top);
+    if (!a.sweep.empty()) j["sweep"] = sweep_json(so, pts);
+    std::cout << j.dump(2) << '\n';
+  } else if (a.csv) {
+    if (a.sweep.empty()) write_modes_csv(std::cout, ma, a.top);
+    else write_sweep_csv(std::cout, pts);
+  } else {
+    std::cout << "modes: case " << c.name << ", " << to_string(mode) << " control; x0 scaled residual "
+              << op.equilibrium.residual << "; removed (frozen) states:";
+    for (const std::string& s : ma.removed_state_names()) std::cout << ' ' << s;
+    std::cout << '\n';
+    write_modes_text(std::cout, ma, a.rows, a.top);
+    if (!a.sweep.empty()) {
+      std::cout << "\nsweep of " << a.sweep << " x [" << so.from << ", " << so.to << "], " << so.steps << " steps:\n";
+      std::cout << "   factor   largest real part\n";
+      for (const SweepPoint& p : pts) {
+        std::cout << "  " << p.factor << "   ";
+        if (p.ok) std::cout << p.max_real << (p.max_real < 0 ? "" : "  (unstable)") << '\n';
+        else std::cout << "failed: " << p.message << '\n';
+      }
+    }
+  }
+  if (!a.plot.empty()) {
+    const std::string title = c.name + ", " + to_string(mode) + " control" +
+                              (a.sweep.empty() ? std::string() : ", " + a.sweep + " x " + std::to_string(so.from) + ".." +
+                                                                     std::to_string(so.to));
+    plot_modes(a.plot, ma, pts, title);
+    std::cerr << "wrote " << a.plot << '\n';
+  }
+}
+
+const pdma::cli::Registration reg{"modes", [](CLI::App& app) {
+  auto args = std::make_shared<Args>();
+  auto* sub = app.add_subcommand("modes", "Small-signal analysis: eigenvalues, damping, participation, root locus");
+  sub->add_option("--case", args->case_file, "Case file (JSON, docs/cases.md)")->required();
+  sub->add_option("--mode", args->mode, "secondary or primary control; default: the case's \"control\"")
+      ->check(CLI::IsMember({"secondary", "primary"}));
+  auto* j = sub->add_flag("--json", args->json, "Print every mode (and the sweep) as JSON");
+  sub->add_flag("--csv", args->csv, "Print every mode as CSV (with --sweep: the root locus)")->excludes(j);
+  sub->add_option("--sweep", args->sweep, "Scale one parameter: mp, nq, omega_c, load, CP, C_omega, Cv")
+      ->check(CLI::IsMember({"mp", "nq", "omega_c", "load", "CP", "C_omega", "Cv"}));
+  sub->add_option("--from", args->from, "First scale factor of the sweep")->check(CLI::PositiveNumber);
+  sub->add_option("--to", args->to, "Last scale factor of the sweep")->check(CLI::PositiveNumber);
+  sub->add_option("--steps", args->steps, "Number of sweep points")->check(CLI::Range(2, 1000));
+  sub->add_option("--rows", args->rows, "Modes shown in the text table (0 = all)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--top", args->top, "Participating states listed per mode")->check(CLI::Range(1, 20));
+  sub->add_option("--plot", args->plot, "Write a PNG of the eigenvalues (and root locus) with gnuplot");
+  sub->callback([args] { run(*args); });
+}};
+
+}  // namespace

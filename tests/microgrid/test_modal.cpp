@@ -1,0 +1,140 @@
+// Small-signal analysis: every eigenvalue of the shipped cases in the left half-plane, the reference-angle mode
+// removed explicitly, eigen-decomposition identities, participation factors, sweeps and the figure.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "helpers.hpp"
+#include "pdma/microgrid/modal.hpp"
+#include "pdma/microgrid/report.hpp"
+
+using namespace pdma::microgrid;
+
+namespace {
+ModalAnalysis analyse(const OperatingPoint& op) {
+  ModalAnalysis ma(*op.model, op.equilibrium.x);
+  ma.compute();
+  return ma;
+}
+}  // namespace
+
+TEST(MicrogridModes, ShippedCasesAreSmallSignalStable) {
+  // Each case in its own control mode ("control" in the file), and the other mode where the case supports it.
+  // mg38 under primary control alone is NOT stable with Table I's droops (see the next test and docs/cases.md).
+  const std::pair<const char*, ControlMode> runs[] = {
+      {"mg38", ControlMode::Secondary}, {"mg38-5dg", ControlMode::Secondary}, {"mg38-5dg", ControlMode::Primary},
+      {"dg4", ControlMode::Primary},     {"dg4", ControlMode::Secondary}};
+  for (const auto& [name, mode] : runs) {
+    SCOPED_TRACE(std::string(name) + " " + to_string(mode));
+    const OperatingPoint op = operating_point(load_case(mgtest::case_path(name)), mode);
+    ASSERT_TRUE(op.ok());
+    const ModalAnalysis ma = analyse(op);
+    EXPECT_LT(ma.max_real_part(), -1.0);  // every eigenvalue in the open left half-plane, with margin
+    // No eigenvalue near zero: the reference-angle mode was removed, nothing else is marginal.
+    EXPECT_GT(ma.eigenvalues().cwiseAbs().minCoeff(), 1e-2);
+  }
+}
+
+TEST(MicrogridModes, Mg38PrimaryDroopModeAndItsLocus) {
+  // Under primary control only, Table I's droops destabilise a DG1/DG4 power-sharing mode (~11.7 Hz);
+  // halving every mp restores stability. The root locus must show the crossing.
+  const Case c = load_case(mgtest::case_path("mg38"));
+  const ModalAnalysis full = analyse(operating_point(c, ControlMode::Primary));
+  EXPECT_GT(full.max_real_part(), 0.0);
+  EXPECT_NEAR(full.frequencies_hz()(0), 11.7, 0.5);
+  SweepOptions o;
+  o.parameter = SweepParameter::mp;
+  o.mode = ControlMode::Primary;
+  o.from = 0.5;
+  o.to = 1.0;
+  o.steps = 3;
+  const auto pts = sweep_modes(c, o);
+  ASSERT_EQ(pts.size(), 3u);
+  for (const auto& p : pts) ASSERT_TRUE(p.ok) << p.message;
+  EXPECT_LT(pts[0].max_real, 0.0);
+  EXPECT_GT(pts[2].max_real, 0.0);
+  EXPECT_NEAR(pts[2].max_real, full.max_real_part(), 1e-6);  // factor 1 = the case itself
+}
+
+TEST(MicrogridModes, ReferenceAngleModeIsRemovedExplicitly) {
+  const OperatingPoint op = operating_point(load_case(mgtest::case_path("dg4")), ControlMode::Primary);
+  ASSERT_TRUE(op.ok());
+  const Model& m = *op.model;
+  const int N = m.size();
+  Eigen::MatrixXd J(N, N);
+  m.jacobian(0.0, op.equilibrium.x, J);
+  // The reference DG's delta has an identically zero row: kept, it is an exact zero eigenvalue.
+  EXPECT_EQ(J.row(m.dg_state(0, DgState::delta)).cwiseAbs().maxCoeff(), 0.0);
+  const ModalAnalysis ma = analyse(op);
+  // Primary control: the reference delta and the 2 x 4 constant set points are removed.
+  EXPECT_EQ(ma.size(), N - 1 - 8);
+  EXPECT_EQ(ma.removed_state_names().front(), "DG1.delta");
+  const Eigen::VectorXcd full = balanced_eigenvalues(J);
+  int zeros = 0;
+  for (int i = 0; i < full.size(); ++i) zeros += std::abs(full(i)) < 1e-6 ? 1 : 0;
+  EXPECT_EQ(zeros, 9);
+}
+
+TEST(MicrogridModes, DecompositionIdentitiesAndParticipation) {
+  const OperatingPoint op = operating_point(load_case(mgtest::case_path("mg38-5dg")), ControlMode::Secondary);
+  ASSERT_TRUE(op.ok());
+  const ModalAnalysis ma = analyse(op);
+  const int n = ma.size();
+  const Eigen::MatrixXcd A = ma.state_matrix().cast<std::complex<double>>();
+  const Eigen::MatrixXcd& V = ma.right_eigenvectors();
+  const Eigen::MatrixXcd& W = ma.left_eigenvectors();
+  // W V = I, and A v_i = lambda_i v_i for the slow modes the analysis is about (relative to |lambda| ||A v||).
+  EXPECT_LT((W * V - Eigen::MatrixXcd::Identity(n, n)).cwiseAbs().maxCoeff(), 1e-6);
+  for (int i = 0; i < 30; ++i) {
+    const Eigen::VectorXcd r = A * V.col(i) - ma.eigenvalues()(i) * V.col(i);
+    EXPECT_LT(r.norm(), 1e-6 * (A * V.col(i)).norm() + 1e-9) << "mode " << i;
+  }
+  // Trace = sum of eigenvalues.
+  const std::complex<double> s = ma.eigenvalues().sum();
+  EXPECT_NEAR(s.real(), ma.state_matrix().trace(), 1e-9 * std::abs(ma.state_matrix().trace()));
+  EXPECT_NEAR(s.imag(), 0.0, 1e-9 * std::abs(ma.state_matrix().trace()));
+  // Participation: columns sum to 1; the slowest modes are dominated by power/droop/secondary states, the
+  // fastest by network currents (rN / L).
+  for (int i = 0; i < n; ++i) EXPECT_NEAR(ma.participation_factors().col(i).sum(), 1.0, 1e-12);
+  const auto slow = ma.dominant_states(0, 1).front().first;
+  EXPECT_TRUE(slow.find(".P") != std::string::npos || slow.find(".Q") != std::string::npos ||
+              slow.find("_nl") != std::string::npos || slow.find("delta") != std::string::npos)
+      << slow;
+  const auto fast = ma.dominant_states(n - 1, 1).front().first;
+  EXPECT_TRUE(fast.find("line") == 0 || fast.find("load") == 0 || fast.find(".io_") != std::string::npos) << fast;
+  // Frequency and damping follow from the eigenvalue.
+  const Eigen::VectorXd f = ma.frequencies_hz(), z = ma.damping_ratios();
+  for (int i = 0; i < n; ++i) {
+    EXPECT_NEAR(f(i), std::abs(ma.eigenvalues()(i).imag()) / (2 * std::numbers::pi), 1e-12);
+    EXPECT_NEAR(z(i), -ma.eigenvalues()(i).real() / std::abs(ma.eigenvalues()(i)), 1e-12);
+  }
+}
+
+TEST(MicrogridModes, SweepSettingsAreValidated) {
+  SweepOptions o;
+  o.steps = 1;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o.steps = 3;
+  o.from = -1.0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  EXPECT_THROW((void)parse_sweep_parameter("Kpv"), std::invalid_argument);
+  EXPECT_EQ(parse_sweep_parameter("mp"), SweepParameter::mp);
+}
+
+TEST(MicrogridModes, PlotWritesAPng) {
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) GTEST_SKIP() << "gnuplot not installed";
+  const OperatingPoint op = operating_point(load_case(mgtest::case_path("dg4")), ControlMode::Primary);
+  const ModalAnalysis ma = analyse(op);
+  SweepOptions o;
+  o.mode = ControlMode::Primary;
+  o.steps = 3;
+  const auto pts = sweep_modes(load_case(mgtest::case_path("dg4")), o);
+  const auto png = mgtest::tmp_file("dg4_modes.png");
+  std::filesystem::remove(png);
+  plot_modes(png, ma, pts, "dg4 test");
+  std::ifstream in(png, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, 8);
+  EXPECT_EQ(std::string(magic + 1, 3), "PNG");
+  EXPECT_GT(std::filesystem::file_size(png), 1000u);
+}
