@@ -1,0 +1,126 @@
+// Inference latency at N = 10 (issue 4, section 6): the forward pass alone, one certified decision (with and
+// without the rate's eigen-solve), a raw decision, batch throughput, and the exact solver on the same graphs as the
+// baseline of the same run. Uses the shipped model models/n10-ws-k4.json (a 55-128-128-10 MLP).
+//   build-infer/bench/infer/bench_infer --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <span>
+#include <vector>
+
+#include "pdma/infer/decide.hpp"
+#include "pdma/infer/model.hpp"
+#include "pdma/pinning/solver.hpp"
+#include "pdma/pinning/topology.hpp"
+
+namespace {
+
+const pdma::infer::Model& model() {
+  static const pdma::infer::Model m =
+      pdma::infer::load_model(std::filesystem::path(PDMA_SOURCE_DIR) / "models/n10-ws-k4.json");
+  return m;
+}
+
+/// Watts-Strogatz (k = 4, p = 0.2) disruption paths, disconnected ends included: the dataset's distribution.
+const std::vector<pdma::pinning::Graph>& graphs() {
+  static const std::vector<pdma::pinning::Graph> g = [] {
+    std::vector<pdma::pinning::Graph> out;
+    pdma::pinning::Rng rng(2024);
+    while (out.size() < 4096) {
+      const auto base = pdma::pinning::connected_watts_strogatz(10, 4, 0.2, rng);
+      for (auto& x : pdma::pinning::disruption_sequence(base, rng, true)) out.push_back(std::move(x));
+    }
+    out.resize(4096);
+    return out;
+  }();
+  return g;
+}
+
+void BM_Forward(benchmark::State& state) {
+  const auto& m = model();
+  std::vector<std::vector<float>> in;
+  for (const auto& g : graphs()) {
+    in.emplace_back(m.input_size());
+    pdma::pinning::vectorize_laplacian(g, in.back().data());
+  }
+  std::vector<float> out(m.n_agents()), scratch(m.scratch_size());
+  std::size_t k = 0;
+  for (auto _ : state) {
+    m.forward(in[k++ & 4095].data(), out.data(), scratch.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+BENCHMARK(BM_Forward);
+
+void decide_bench(benchmark::State& state, pdma::infer::DecideOptions o) {
+  pdma::infer::Decider d(model(), o);
+  const auto& g = graphs();
+  std::size_t k = 0, feasible = 0, pins = 0;
+  for (auto _ : state) {
+    const auto& r = d.decide(g[k++ & 4095]);
+    feasible += r.feasible;
+    pins += r.pinning.size();
+    benchmark::DoNotOptimize(&r);
+  }
+  state.counters["feasible"] = benchmark::Counter(double(feasible) / state.iterations());
+  state.counters["mean_pins"] = benchmark::Counter(double(pins) / state.iterations());
+}
+
+void BM_CertifiedDecision(benchmark::State& state) { decide_bench(state, {}); }
+BENCHMARK(BM_CertifiedDecision);
+
+void BM_CertifiedDecisionNoRate(benchmark::State& state) {
+  pdma::infer::DecideOptions o;
+  o.compute_rate = false;
+  decide_bench(state, o);
+}
+BENCHMARK(BM_CertifiedDecisionNoRate);
+
+void BM_CertifiedDecisionSearch(benchmark::State& state) {
+  pdma::infer::DecideOptions o;
+  o.compute_rate = false;
+  o.search_budget = static_cast<int>(state.range(0));
+  decide_bench(state, o);
+}
+BENCHMARK(BM_CertifiedDecisionSearch)->Arg(16)->Arg(64);
+
+void BM_RawDecisionNoRate(benchmark::State& state) {
+  pdma::infer::DecideOptions o;
+  o.decoding = pdma::infer::Decoding::raw;
+  o.compute_rate = false;
+  decide_bench(state, o);
+}
+BENCHMARK(BM_RawDecisionNoRate);
+
+void BM_BatchCertified(benchmark::State& state) {
+  const auto& m = model();
+  const std::size_t batch = static_cast<std::size_t>(state.range(0));
+  pdma::infer::DecideOptions o;
+  o.compute_rate = false;
+  pdma::infer::Decider d(m, o, batch);
+  std::vector<float> in(4096 * m.input_size());
+  for (std::size_t k = 0; k < 4096; ++k) pdma::pinning::vectorize_laplacian(graphs()[k], in.data() + k * m.input_size());
+  std::vector<pdma::infer::Decision> out(4096);
+  d.decide_batch(in.data(), 4096, out);
+  for (auto _ : state) {
+    d.decide_batch(in.data(), 4096, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * 4096);
+}
+BENCHMARK(BM_BatchCertified)->Arg(64)->Arg(256);
+
+void BM_ExactSolver(benchmark::State& state) {
+  const pdma::pinning::ExactSolver solver(model().decision());
+  const auto& g = graphs();
+  std::size_t k = 0;
+  for (auto _ : state) {
+    auto r = solver.solve(g[k++ & 4095]);
+    benchmark::DoNotOptimize(r.rate);
+  }
+}
+BENCHMARK(BM_ExactSolver);
+
+}  // namespace
+
+BENCHMARK_MAIN();

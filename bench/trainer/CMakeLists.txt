@@ -1,0 +1,1 @@
+pdma_add_bench(bench_trainer SOURCES bench_trainer.cpp LIBS pdma::trainer)
