@@ -1,6 +1,7 @@
 // Internal: per-solve workspace shared by the heuristic solvers (GA, greedy, degree). Not installed.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -32,16 +33,35 @@ class Workspace {
       for (int i = 0; i < n_; ++i)
         for (int j = 0; j <= i; ++j)
           a[static_cast<std::size_t>(i) * n_ + j] = l_(i, j) + (i == j ? (s[i] ? p_.pinning_gain : 0.0) - shift_ : 0.0);
-      return cholesky_in_place(a, n_);
+      return ldl_positive_definite(a, n_);
     }
     fill(s, shift_);
     llt_.compute(m_);
     return llt_.info() == Eigen::Success;
   }
 
-  /// lambda_min(L + C Psi_S).
-  double lambda_min(const std::uint8_t* s) {
+  /// lambda_min(L + C Psi_S) > sigma, by one positive-definiteness test (no eigen-solve).
+  bool better_than(const std::uint8_t* s, double sigma) {
     ++evaluations_;
+    fill(s, sigma);
+    if (n_ <= 48) {
+      double* a = buf_.data();
+      for (int i = 0; i < n_; ++i)
+        for (int j = 0; j <= i; ++j) a[static_cast<std::size_t>(i) * n_ + j] = m_(i, j);
+      return ldl_positive_definite(a, n_);
+    }
+    llt_.compute(m_);
+    return llt_.info() == Eigen::Success;
+  }
+
+  /// lambda_min(L + C Psi_S). For a set known to be feasible (lambda_min >= shift()), a certified Rayleigh-quotient
+  /// iteration is used (see certified_lambda); otherwise, or when it cannot certify, the eigen-solver.
+  double lambda_min(const std::uint8_t* s, bool known_feasible = false) {
+    ++evaluations_;
+    if (known_feasible && n_ > 1) {
+      const double lam = certified_lambda(s);
+      if (lam > 0.0) return lam;
+    }
     fill(s, 0.0);
     if (n_ == 1) return m_(0, 0);
     eig_.compute(m_, Eigen::EigenvaluesOnly);
@@ -64,6 +84,93 @@ class Workspace {
   double shift() const noexcept { return shift_; }
 
  private:
+  // lambda_min of a feasible set to ~1e-14 (relative), or -1 when not certified. Inverse iteration with the
+  // LDL^T factor of M - 0.999 shift I (positive definite for a feasible set), then Rayleigh-quotient iteration;
+  // every Rayleigh quotient bounds lambda_min from above, and a positive-definite M - rho (1 - 1e-14) I bounds it
+  // from below.
+  double certified_lambda(const std::uint8_t* s) {
+    const int n = n_;
+    fill(s, 0.0);
+    x_.resize(n);
+    y_.resize(n);
+    if (!factor(shift_ * 0.999)) return -1.0;
+    for (int i = 0; i < n; ++i) x_[i] = 1.0 / std::sqrt(static_cast<double>(n));
+    for (int it = 0; it < 3; ++it) {
+      solve();
+      if (!normalise()) return -1.0;
+    }
+    double rho = rayleigh();
+    for (int it = 0; it < 8; ++it) {
+      if (!factor(rho)) break;
+      solve();
+      if (!normalise()) break;
+      const double next = rayleigh();
+      const bool settled = std::abs(next - rho) <= 1e-15 * std::abs(rho);
+      rho = std::min(rho, next);
+      if (settled) break;
+    }
+    if (!factor(rho * (1.0 - 1e-14)) || !positive_) return -1.0;
+    return rho;
+  }
+
+  // Unpivoted LDL^T of m_ - sigma I into buf_ (strict lower: L, diagonal: D); false on a zero or non-finite
+  // pivot; positive_ tells whether every pivot was > 0.
+  bool factor(double sigma) {
+    const int n = n_;
+    double* a = buf_.data();
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j <= i; ++j) a[i * n + j] = m_(i, j) - (i == j ? sigma : 0.0);
+    positive_ = true;
+    for (int i = 0; i < n; ++i) {
+      const double d = a[i * n + i];
+      if (d == 0.0 || !std::isfinite(d)) return false;
+      if (d < 0.0) positive_ = false;
+      for (int j = i + 1; j < n; ++j) {
+        const double f = a[j * n + i];
+        const double lji = f / d;
+        for (int l = i + 1; l <= j; ++l) a[j * n + l] -= lji * a[l * n + i];
+      }
+      for (int j = i + 1; j < n; ++j) a[j * n + i] /= d;
+    }
+    return true;
+  }
+
+  // y = (L D L^T)^{-1} x with the factor in buf_.
+  void solve() {
+    const int n = n_;
+    const double* a = buf_.data();
+    for (int i = 0; i < n; ++i) {
+      double v = x_[i];
+      for (int q = 0; q < i; ++q) v -= a[i * n + q] * y_[q];
+      y_[i] = v;
+    }
+    for (int i = 0; i < n; ++i) y_[i] /= a[i * n + i];
+    for (int i = n - 1; i >= 0; --i) {
+      double v = y_[i];
+      for (int q = i + 1; q < n; ++q) v -= a[q * n + i] * y_[q];
+      y_[i] = v;
+    }
+  }
+
+  bool normalise() {
+    double yy = 0.0;
+    for (double v : y_) yy += v * v;
+    if (!(yy > 0.0) || !std::isfinite(yy)) return false;
+    const double inv = 1.0 / std::sqrt(yy);
+    for (int i = 0; i < n_; ++i) x_[i] = y_[i] * inv;
+    return true;
+  }
+
+  double rayleigh() const {
+    double q = 0.0;
+    for (int i = 0; i < n_; ++i) {
+      double row = 0.0;
+      for (int j = 0; j < n_; ++j) row += m_(i, j) * x_[j];
+      q += x_[i] * row;
+    }
+    return q;
+  }
+
   void fill(const std::uint8_t* s, double shift) {
     m_ = l_;
     for (int i = 0; i < n_; ++i) m_(i, i) += (s[i] ? p_.pinning_gain : 0.0) - shift;
@@ -77,6 +184,8 @@ class Workspace {
   std::vector<double> buf_;
   double shift_;
   std::int64_t evaluations_ = 0;
+  std::vector<double> x_, y_;
+  bool positive_ = false;
 };
 
 }  // namespace pdma::pinning::detail

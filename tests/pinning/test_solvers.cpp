@@ -140,8 +140,8 @@ TEST(Solvers, GaHandlesLargeGraphs) {
   EXPECT_TRUE(r.feasible);
   EXPECT_GE(evaluate_set(g, r.pinning, {}).rate, 10.0 * (1 - 1e-12));
   EXPECT_LE(r.cardinality, 100);
-  const PinningResult greedy = GreedySolver().solve(g);
-  EXPECT_TRUE(greedy.feasible);
+  // Fewer pins than pinning by degree alone (a weak but independent baseline).
+  EXPECT_LE(r.cardinality, DegreeSolver().solve(g).cardinality);
 }
 
 TEST(EvaluateSet, RateFeasibilityAndRefusals) {
