@@ -457,7 +457,7 @@ struct Reader {
     H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
     hsize_t total = 1;
     for (hsize_t x : dims) total *= x;
-    std::vector<T> out(total);
+    std::vector<T> out(total * (H5Tget_size(memtype) / sizeof(T)));  // fixed strings: several T per element
     if (total > 0) ok(H5Dread(d.get(), memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), where, std::string("read ") + path);
     return out;
   }

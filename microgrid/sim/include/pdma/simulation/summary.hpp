@@ -20,7 +20,7 @@ struct SummarySettings {
   double omega_band = 1e-4;  ///< p.u.: settled when every |omega_k - omega_ref| <= omega_band
   double v_band = 1e-3;      ///< p.u.: settled when every |V_k - V_ref| <= v_band
   double fit_upper = 0.3;    ///< decay fit starts when ||e|| first falls to fit_upper x its peak after the event
-  double fit_lower = 1e-3;   ///< ... and ends when it falls to fit_lower x the peak (or at fit_floor, or the window end)
+  double fit_lower = 1e-2;   ///< ... and ends when it falls to fit_lower x the peak (or at fit_floor, or the window end)
   double fit_floor = 1e-10;  ///< p.u.: errors below this are numerical noise and end the fit
   int fit_min_points = 5;
   void validate() const;
