@@ -15,6 +15,7 @@ struct EvaluateArgs {
   bool json = false;
   std::size_t max_samples = 0, latency_samples = 5000, solver_samples = 1000;
   int search_budget = 0;
+  int rate_candidates = 0;
 };
 
 void run(const EvaluateArgs& a) {
@@ -25,6 +26,7 @@ void run(const EvaluateArgs& a) {
   o.latency_samples = a.latency_samples;
   o.solver_samples = a.solver_samples;
   o.certified.search_budget = a.search_budget;
+  o.certified.rate_candidates = a.rate_candidates;
   const EvaluationReport r = evaluate(model, data, o);
   if (a.json) std::cout << to_json(r).dump() << "\n";
   else std::cout << to_text(r);
@@ -43,6 +45,9 @@ const pdma::cli::Registration reg{"evaluate", [](CLI::App& app) {
   sub->add_option("--solver-samples", args->solver_samples, "Graphs the exact solver is timed on");
   sub->add_option("--search-budget", args->search_budget,
                   "Certified decoding: extra Cholesky checks for the score-guided search (0 = off)")
+      ->check(CLI::Range(0, 1000000));
+  sub->add_option("--rate-candidates", args->rate_candidates,
+                  "Certified decoding: other feasible sets of the same cardinality compared by lambda_min (0 = off)")
       ->check(CLI::Range(0, 1000000));
   sub->callback([args] { run(*args); });
 }};

@@ -31,7 +31,52 @@ long long binomial_capped(int n, int k, long long cap) {
   return r;
 }
 
+/// Positive-definiteness of A = L + C Psi - shift I by a right-looking LDL^T elimination without square roots;
+/// `lap` is the N x N Laplacian, row-major. Stops at the first non-positive pivot. NN > 0: N fixed at compile time.
+template <int NN>
+bool positive_definite(const double* lap, const std::uint8_t* pinned, int n_runtime, double c, double shift,
+                       double* work) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  double* a = work;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < i; ++j) a[i * n + j] = lap[i * n + j];
+    a[i * n + i] = lap[i * n + i] + (pinned[i] ? c : 0.0) - shift;
+  }
+  for (int i = 0; i < n; ++i) {
+    const double d = a[i * n + i];
+    if (!(d > 0.0)) return false;
+    const double inv = 1.0 / d;
+    for (int j = i + 1; j < n; ++j) {
+      const double f = a[j * n + i] * inv;
+      if (f == 0.0) continue;  // Laplacians are sparse: many eliminations are no-ops
+      for (int l = i + 1; l <= j; ++l) a[j * n + l] -= f * a[l * n + i];
+    }
+  }
+  return true;
+}
+
 }  // namespace
+
+bool Decider::feasible(const std::uint8_t* mask) noexcept {
+  const double c = model_->decision().pinning_gain;
+  switch (n_) {
+    case 8: return positive_definite<8>(lap_.data(), mask, n_, c, shift_, chol_.data());
+    case 10: return positive_definite<10>(lap_.data(), mask, n_, c, shift_, chol_.data());
+    case 12: return positive_definite<12>(lap_.data(), mask, n_, c, shift_, chol_.data());
+    case 16: return positive_definite<16>(lap_.data(), mask, n_, c, shift_, chol_.data());
+    default: return positive_definite<0>(lap_.data(), mask, n_, c, shift_, chol_.data());
+  }
+}
+
+double Decider::lambda_min(const std::uint8_t* mask) {
+  if (!evaluator_loaded_) {
+    for (int i = 0; i < n_; ++i)
+      for (int j = 0; j < n_; ++j) laplacian_(i, j) = lap_[static_cast<std::size_t>(i) * n_ + j];
+    evaluator_.set_laplacian(laplacian_);
+    evaluator_loaded_ = true;
+  }
+  return evaluator_.lambda_min(mask);
+}
 
 Decider::Decider(const Model& model, const DecideOptions& options, std::size_t max_batch)
     : model_(&model), options_(options), n_(model.n_agents()), d_(model.input_size()),
@@ -39,6 +84,9 @@ Decider::Decider(const Model& model, const DecideOptions& options, std::size_t m
   if (options_.threshold >= 0.0f && !(options_.threshold > 0.0f && options_.threshold < 1.0f))
     throw std::invalid_argument("DecideOptions.threshold: expected a value in (0, 1) or < 0 for the model's, got " +
                                 std::to_string(options_.threshold));
+  if (options_.rate_candidates < 0)
+    throw std::invalid_argument("DecideOptions.rate_candidates: expected >= 0, got " +
+                                std::to_string(options_.rate_candidates));
   if (options_.search_budget < 0)
     throw std::invalid_argument("DecideOptions.search_budget: expected >= 0, got " +
                                 std::to_string(options_.search_budget));
@@ -50,9 +98,14 @@ Decider::Decider(const Model& model, const DecideOptions& options, std::size_t m
   batch_out_.resize(max_batch_ * n_);
   batch_scratch_.resize(model.batch_scratch_size(max_batch_));
   laplacian_.setZero(n_, n_);
+  lap_.assign(static_cast<std::size_t>(n_) * n_, 0.0);
+  chol_.assign(static_cast<std::size_t>(n_) * n_, 0.0);
+  // Feasible iff rate >= rho* (1 - 1e-12): the same relative tolerance as pinning::RateEvaluator::feasible.
+  shift_ = model.decision().mu_star() * (1.0 - 1e-12);
   order_.resize(n_);
   trial_.resize(n_);
   combo_.resize(n_);
+  best_.resize(n_);
   size_decision(decision_);
 }
 
@@ -98,10 +151,10 @@ void Decider::load_laplacian(const float* v) {
   int idx = 0;
   for (int i = 0; i < n_; ++i)
     for (int j = i; j < n_; ++j, ++idx) {
-      laplacian_(i, j) = v[idx];
-      laplacian_(j, i) = v[idx];
+      lap_[static_cast<std::size_t>(i) * n_ + j] = v[idx];
+      lap_[static_cast<std::size_t>(j) * n_ + i] = v[idx];
     }
-  evaluator_.set_laplacian(laplacian_);
+  evaluator_loaded_ = false;
 }
 
 void Decider::decode(const float* scores, Decision& out) {
@@ -123,7 +176,8 @@ void Decider::decode(const float* scores, Decision& out) {
   }
   out.repaired = false;
   out.certified = false;
-  out.feasible = evaluator_.feasible(mask);
+  have_lambda_ = false;
+  out.feasible = feasible(mask);
   if (options_.decoding == Decoding::raw) return;
 
   if (!out.feasible) {
@@ -133,7 +187,7 @@ void Decider::decode(const float* scores, Decision& out) {
       mask[a] = 1;
       ++count;
       out.repaired = true;
-      out.feasible = evaluator_.feasible(mask);
+      out.feasible = feasible(mask);
     }
     if (!out.feasible) return;  // even all agents miss rho*: reported as infeasible, never as certified
   }
@@ -141,7 +195,7 @@ void Decider::decode(const float* scores, Decision& out) {
     const int a = order_[r];
     if (!mask[a] || count == 1) continue;
     mask[a] = 0;
-    if (evaluator_.feasible(mask)) {
+    if (feasible(mask)) {
       --count;
       out.repaired = true;
     } else {
@@ -160,7 +214,7 @@ void Decider::decode(const float* scores, Decision& out) {
       for (int i = 0; i < n_; ++i) trial_[i] = 0;
       for (int i = 0; i < c; ++i) trial_[order_[combo_[i]]] = 1;
       --budget;
-      if (evaluator_.feasible(trial_.data())) {
+      if (feasible(trial_.data())) {
         found = true;
         break;
       }
@@ -175,6 +229,44 @@ void Decider::decode(const float* scores, Decision& out) {
     count = c;
     out.repaired = true;
   }
+  if (options_.rate_candidates > 0 && count < n_) {
+    // Same cardinality, higher lambda_min: sets of `count` agents among the top m by score, best-scored first.
+    const long long cap = 8LL * options_.rate_candidates;
+    int m = count;
+    while (m < n_ && binomial_capped(m + 1, count, cap) <= cap) ++m;
+    lambda_ = lambda_min(mask);
+    have_lambda_ = true;
+    for (int i = 0; i < n_; ++i) best_[i] = mask[i];
+    int solves = 0;
+    long long checks = 0;
+    for (int i = 0; i < count; ++i) combo_[i] = i;
+    while (solves < options_.rate_candidates && checks < cap) {
+      for (int i = 0; i < n_; ++i) trial_[i] = 0;
+      for (int i = 0; i < count; ++i) trial_[order_[combo_[i]]] = 1;
+      bool same = true;
+      for (int i = 0; i < n_ && same; ++i) same = trial_[i] == mask[i];
+      if (!same) {
+        ++checks;
+        if (feasible(trial_.data())) {
+          ++solves;
+          const double lam = lambda_min(trial_.data());
+          if (lam > lambda_ * (1 + 1e-12)) {
+            lambda_ = lam;
+            for (int i = 0; i < n_; ++i) best_[i] = trial_[i];
+          }
+        }
+      }
+      int i = count - 1;
+      while (i >= 0 && combo_[i] == m - count + i) --i;
+      if (i < 0) break;
+      ++combo_[i];
+      for (int k = i + 1; k < count; ++k) combo_[k] = combo_[k - 1] + 1;
+    }
+    for (int i = 0; i < n_; ++i) {
+      out.repaired = out.repaired || mask[i] != best_[i];
+      mask[i] = best_[i];
+    }
+  }
   out.certified = true;
 }
 
@@ -182,8 +274,11 @@ void Decider::finish(Decision& out) {
   out.pinning.clear();
   for (int i = 0; i < n_; ++i)
     if (out.mask[i]) out.pinning.push_back(i);
-  out.rate = options_.compute_rate ? model_->decision().control_gain * evaluator_.lambda_min(out.mask.data())
-                                   : std::numeric_limits<double>::quiet_NaN();
+  if (!options_.compute_rate) {
+    out.rate = std::numeric_limits<double>::quiet_NaN();
+    return;
+  }
+  out.rate = model_->decision().control_gain * (have_lambda_ ? lambda_ : lambda_min(out.mask.data()));
 }
 
 void Decider::decide(const pinning::Graph& g, Decision& out) {
@@ -194,7 +289,7 @@ void Decider::decide(const pinning::Graph& g, Decision& out) {
                      std::to_string(n_));
   size_decision(out);
   pinning::vectorize_laplacian(g, input_.data());
-  evaluator_.set_graph(g);
+  load_laplacian(input_.data());
   model_->forward(input_.data(), batch_out_.data(), scratch_.data());
   decode(batch_out_.data(), out);
   finish(out);

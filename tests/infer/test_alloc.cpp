@@ -49,6 +49,7 @@ TEST(NoAllocation, DecideAfterConstruction) {
       infer::DecideOptions o;
       o.compute_rate = rate;
       o.search_budget = budget;
+      o.rate_candidates = budget / 4;
       infer::Decider dec(model, o, 64);
       std::vector<infer::Decision> batch(graphs.size());
       dec.decide_batch(std::span<const pinning::Graph>(graphs), batch);  // sizes the batch decisions

@@ -101,6 +101,24 @@ TEST(CertifiedDecoding, SearchNeverIncreasesTheCardinality) {
   }
 }
 
+TEST(CertifiedDecoding, RateSearchKeepsTheCardinalityAndNeverLowersTheRate) {
+  const int n = 10;
+  const Model model = test::random_model(n, {16}, 6);
+  DecideOptions plain, rated;
+  rated.rate_candidates = 8;
+  Decider a(model, plain), b(model, rated);
+  for (const auto& g : graph_zoo(n, 1500, 78)) {
+    const Decision& da = a.decide(g);
+    const Decision& db = b.decide(g);
+    ASSERT_TRUE(db.feasible && db.certified);
+    EXPECT_EQ(db.pinning.size(), da.pinning.size());
+    EXPECT_GE(db.rate, da.rate * (1 - 1e-9));
+    const double lam = pinning::lambda_min(g, db.pinning, 1.0);
+    EXPECT_GE(lam, model.decision().mu_star() * (1 - 1e-9));
+    EXPECT_NEAR(db.rate, model.decision().control_gain * lam, 1e-9 * model.decision().control_gain);
+  }
+}
+
 TEST(RawDecoding, IsTheThresholdedSet) {
   const Model model = test::random_model(10, {16}, 8);
   DecideOptions o;
@@ -215,5 +233,8 @@ TEST(Decider, BadOptionsThrow) {
   EXPECT_THROW(Decider(model, o), std::invalid_argument);
   o = {};
   o.search_budget = -1;
+  EXPECT_THROW(Decider(model, o), std::invalid_argument);
+  o = {};
+  o.rate_candidates = -2;
   EXPECT_THROW(Decider(model, o), std::invalid_argument);
 }

@@ -33,6 +33,10 @@ struct DecideOptions {
   /// Score-guided search after the add/drop pass: the most extra Cholesky checks spent on trying smaller sets built
   /// from the top-scored agents (0 disables it).
   int search_budget = 0;
+  /// Rate search after the cardinality is settled: up to this many other feasible sets of the same cardinality,
+  /// built from the top-scored agents, are compared by lambda_min (one eigen-solve each) and the fastest is kept
+  /// (0 disables it). Raises the rate towards the optimum of (34) at a latency cost.
+  int rate_candidates = 0;
 };
 
 /// One decision. Vectors are sized at construction of the Decider; decide() only overwrites them.
@@ -76,6 +80,8 @@ class Decider {
   void decode(const float* scores, Decision& out);
   void finish(Decision& out);
   void size_decision(Decision& d) const;
+  bool feasible(const std::uint8_t* mask) noexcept;
+  double lambda_min(const std::uint8_t* mask);
 
   const Model* model_;
   DecideOptions options_;
@@ -84,11 +90,17 @@ class Decider {
   int d_;
   std::size_t max_batch_;
   std::vector<float> input_, scratch_, batch_in_, batch_out_, batch_scratch_;
+  std::vector<double> lap_, chol_;   // the Laplacian (row-major) and the LDL^T workspace
+  double shift_ = 0.0;
   Eigen::MatrixXd laplacian_;
-  pinning::RateEvaluator evaluator_;
+  pinning::RateEvaluator evaluator_; // lambda_min (eigen-solve) for the rate
+  bool evaluator_loaded_ = false;
   std::vector<int> order_;           // agents by descending score
   std::vector<std::uint8_t> trial_;
   std::vector<int> combo_;
+  std::vector<std::uint8_t> best_;
+  double lambda_ = 0.0;   // lambda_min of the decided set when the rate search computed it
+  bool have_lambda_ = false;
   Decision decision_;
 };
 
