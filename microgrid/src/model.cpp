@@ -531,14 +531,43 @@ Equilibrium find_equilibrium(const Model& model, const Eigen::VectorXd& guess, c
       e.message = "singular Jacobian";
       break;
     }
-    for (int a = 0; a < nf; ++a) e.x(freei[static_cast<std::size_t>(a)]) += d(a);
+    // Damped Newton: halve the step while the scaled residual does not decrease (at most 30 halvings).
+    double step = 1.0, best = e.residual;
+    Eigen::VectorXd trial = e.x;
+    for (int h = 0; h < 31; ++h, step *= 0.5) {
+      trial = e.x;
+      for (int a = 0; a < nf; ++a) trial(freei[static_cast<std::size_t>(a)]) += step * d(a);
+      const double r = scaled_residual(model, trial);
+      if (std::isfinite(r) && r < best) {
+        best = r;
+        break;
+      }
+    }
     ++e.iterations;
-    e.residual = scaled_residual(model, e.x);
+    if (!(best < e.residual)) {
+      e.message = "no descent along the Newton direction";
+      break;
+    }
+    e.x = trial;
+    e.residual = best;
   }
   e.converged = e.residual <= opt.tolerance;
   if (e.message.empty())
     e.message = e.converged ? "converged" : "not converged after " + std::to_string(e.iterations) + " Newton steps";
   return e;
+}
+
+Equilibrium equilibrium_from_power_flow(const Model& model, const PowerFlowOptions& pf, const EquilibriumOptions& eq) {
+  PowerFlowOptions o = pf;
+  o.mode = power_flow_mode(model.mode());
+  const PowerFlowResult r = solve_power_flow(model.case_data(), o);
+  if (!r.converged) {
+    Equilibrium e;
+    e.x = model.zero_state();
+    e.message = "power flow: " + r.message;
+    return e;
+  }
+  return find_equilibrium(model, model.state_from_power_flow(r), eq);
 }
 
 OperatingPoint operating_point(const Case& c, ControlMode mode, const PowerFlowOptions& pf, const EquilibriumOptions& eq) {

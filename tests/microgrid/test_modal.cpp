@@ -83,11 +83,13 @@ TEST(MicrogridModes, DecompositionIdentitiesAndParticipation) {
   const Eigen::MatrixXcd A = ma.state_matrix().cast<std::complex<double>>();
   const Eigen::MatrixXcd& V = ma.right_eigenvectors();
   const Eigen::MatrixXcd& W = ma.left_eigenvectors();
-  // W V = I, and A v_i = lambda_i v_i for the slow modes the analysis is about (relative to |lambda| ||A v||).
+  // W V = I, and A v_i = lambda_i v_i to backward-stable accuracy: ||A v - lambda v|| <= 1e-12 ||A||_1 ||v||
+  // (||A||_1 ~ 1e10 here: rN / L of the shortest lines).
   EXPECT_LT((W * V - Eigen::MatrixXcd::Identity(n, n)).cwiseAbs().maxCoeff(), 1e-6);
-  for (int i = 0; i < 30; ++i) {
+  const double norm1 = ma.state_matrix().cwiseAbs().colwise().sum().maxCoeff();
+  for (int i = 0; i < n; ++i) {
     const Eigen::VectorXcd r = A * V.col(i) - ma.eigenvalues()(i) * V.col(i);
-    EXPECT_LT(r.norm(), 1e-6 * (A * V.col(i)).norm() + 1e-9) << "mode " << i;
+    EXPECT_LT(r.norm(), 1e-12 * norm1) << "mode " << i;
   }
   // Trace = sum of eigenvalues.
   const std::complex<double> s = ma.eigenvalues().sum();

@@ -179,8 +179,9 @@ TEST(MicrogridModel, ZeroStateIsFiniteAndParameterUpdatesAct) {
   Model s = *operating_point(load_case(mgtest::case_path("dg4")), ControlMode::Secondary).model;
   const Eigen::VectorXd xs = s.state_from_power_flow(solve_power_flow(s.case_data(), {PowerFlowMode::Secondary}));
   s.scale_load(1, 0.7);
-  const Equilibrium es = find_equilibrium(s, xs);
+  const Equilibrium es = equilibrium_from_power_flow(s);
   ASSERT_TRUE(es.converged) << es.message;
+  EXPECT_GT((es.x - xs).cwiseAbs().maxCoeff(), 1e-3);  // it moved
   const DgOutputs os = s.outputs(es.x);
   for (int k = 0; k < 4; ++k) {
     EXPECT_NEAR(os.omega(k), 1.0, 1e-9);

@@ -162,6 +162,11 @@ double scaled_residual(const Model& model, const Eigen::VectorXd& x);
 /// Newton's method on f(x) = 0 over the non-frozen states, from `guess`.
 Equilibrium find_equilibrium(const Model& model, const Eigen::VectorXd& guess, const EquilibriumOptions& opt = {});
 
+/// The steady state of the model as it stands (after load or graph updates): the power flow of its current case
+/// in the matching mode, the closed-form state, then Newton. For primary control the set points are the case's.
+Equilibrium equilibrium_from_power_flow(const Model& model, const PowerFlowOptions& pf = {},
+                                        const EquilibriumOptions& eq = {});
+
 /// Everything from a case to a linearisable steady state: power flow, RL loads, model, equilibrium.
 struct OperatingPoint {
   PowerFlowResult power_flow;
