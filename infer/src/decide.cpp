@@ -3,6 +3,7 @@
 // verdict is pinning::RateEvaluator's Cholesky test of L + C Psi - mu* I (eq. 33).
 #include "pdma/infer/decide.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -53,6 +54,28 @@ bool positive_definite(const double* lap, const std::uint8_t* pinned, int n_runt
     }
   }
   return true;
+}
+
+/// Number of eigenvalues of the Laplacian below `shift` (Sylvester's law of inertia on the LDL^T factorisation of
+/// L - shift I, no pivoting; 0 = no information when a pivot vanishes). By Weyl's inequality for a rank-c positive
+/// semidefinite update, lambda_min(L + C Psi_S) <= lambda_{c+1}(L), so no set of fewer pins than this count meets
+/// rho*: a lower bound on the cardinality that prunes the score-guided search.
+int eigenvalues_below(const double* lap, int n, double shift, double* a) noexcept {
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j <= i; ++j) a[i * n + j] = lap[i * n + j] - (i == j ? shift : 0.0);
+  int negative = 0;
+  for (int i = 0; i < n; ++i) {
+    const double d = a[i * n + i];
+    if (d == 0.0 || !std::isfinite(d)) return 0;
+    negative += d < 0.0;
+    const double inv = 1.0 / d;
+    for (int j = i + 1; j < n; ++j) {
+      const double f = a[j * n + i] * inv;
+      if (f == 0.0) continue;
+      for (int l = i + 1; l <= j; ++l) a[j * n + l] -= f * a[l * n + i];
+    }
+  }
+  return negative;
 }
 
 }  // namespace
@@ -204,7 +227,8 @@ void Decider::decode(const float* scores, Decision& out) {
   }
   // Score-guided search: smaller sets from the top-m agents, best-scored subsets first (lexicographic in rank).
   long long budget = options_.search_budget;
-  for (int c = count - 1; c >= 1 && budget > 0; --c) {
+  const int lower = budget > 0 ? std::max(1, eigenvalues_below(lap_.data(), n_, shift_, chol_.data())) : 1;
+  for (int c = count - 1; c >= lower && budget > 0; --c) {
     int m = c;
     while (m < n_ && binomial_capped(m + 1, c, budget) <= budget) ++m;
     if (binomial_capped(m, c, budget) > budget) break;
