@@ -1,6 +1,8 @@
 // `pdma modes`: small-signal analysis of a case at its power-flow steady state, optionally a root locus and a
 // figure. Parses arguments only.
+#include <iomanip>
 #include <iostream>
+#include <sstream>
 #include <string>
 
 #include "command.hpp"
@@ -17,6 +19,12 @@ struct Args {
   double from = 0.5, to = 2.0;
   int steps = 16, rows = 40, top = 3;
 };
+
+std::string num(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
 
 void run(const Args& a) {
   using namespace pdma::microgrid;
@@ -61,7 +69,7 @@ void run(const Args& a) {
     write_modes_text(std::cout, ma, a.rows, a.top);
     if (!a.sweep.empty()) {
       std::cout << "\nsweep of " << a.sweep << " x [" << so.from << ", " << so.to << "], " << so.steps << " steps:\n";
-      std::cout << "   factor   largest real part\n";
+      std::cout << "   factor   largest real part [1/s]\n" << std::setprecision(6);
       for (const SweepPoint& p : pts) {
         std::cout << "  " << p.factor << "   ";
         if (p.ok) std::cout << p.max_real << (p.max_real < 0 ? "" : "  (unstable)") << '\n';
@@ -71,10 +79,10 @@ void run(const Args& a) {
   }
   if (!a.plot.empty()) {
     const std::string title = c.name + ", " + to_string(mode) + " control" +
-                              (a.sweep.empty() ? std::string() : ", " + a.sweep + " x " + std::to_string(so.from) + ".." +
-                                                                     std::to_string(so.to));
+                              (a.sweep.empty() ? std::string() : ", " + a.sweep + " x " + num(so.from) + ".." + num(so.to));
     plot_modes(a.plot, ma, pts, title);
-    std::cerr << "wrote " << a.plot << '\n';
+    std::cout.flush();
+    std::cerr << "wrote " << a.plot << " (data: .dat, script: .gp next to it)\n";
   }
 }
 
