@@ -371,9 +371,9 @@ RunSummary run_generation(const GeneratorConfig& config, const RunOptions& opt) 
   const double loop_s = seconds_since(t_loop);
   report(totals[0], totals[1], true);
 
-  sum.samples_this_run = samples_this_run;
   std::int64_t all_new[1] = {samples_this_run};
   comm.sum(all_new, 1);
+  sum.samples_this_run = all_new[0];
   sum.samples_per_s = loop_s > 0 ? static_cast<double>(all_new[0]) / loop_s : 0.0;
   sum.topologies_done = totals[0];
   if (stopped) {
