@@ -4,3 +4,4 @@ pdma_add_test(simulation_scenario_test SOURCES scenario_test.cpp LIBS pdma::simu
 pdma_add_test(simulation_policy_test SOURCES policy_test.cpp LIBS pdma::simulation)
 pdma_add_test(simulation_run_test SOURCES run_test.cpp LIBS pdma::simulation)
 pdma_add_test(simulation_summary_test SOURCES summary_test.cpp LIBS pdma::simulation)
+pdma_add_test(simulation_plot_test SOURCES plot_test.cpp LIBS pdma::simulation)

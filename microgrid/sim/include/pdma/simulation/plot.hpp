@@ -1,0 +1,22 @@
+// Figures of a run through gnuplot: Fig. 7 of the paper (DG frequencies, voltages and real-power sharing mp*P
+// against time) and Fig. 6 (the communication graph of every stage, circular layout, pinned DGs highlighted).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "pdma/simulation/run_file.hpp"
+
+namespace pdma::simulation {
+
+/// The gnuplot executable found on PATH; throws std::runtime_error saying how to install it when absent.
+std::filesystem::path find_gnuplot();
+
+/// Writes <out_dir>/<stem>-fig7.png and <out_dir>/<stem>-fig6.png (creating out_dir) and returns their paths.
+/// Data and script files go to a temporary folder that is removed afterwards. Throws std::runtime_error when
+/// gnuplot fails (with its error output).
+std::vector<std::filesystem::path> plot_run(const RunData& run, const std::filesystem::path& out_dir,
+                                            const std::string& stem);
+
+}  // namespace pdma::simulation
