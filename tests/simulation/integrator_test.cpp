@@ -180,6 +180,16 @@ TEST(Integrator, EventSegmentsWithParameterChangesMatchPiecewiseSolution) {
     steps_before = integ.stats().steps;
   }
   EXPECT_EQ(integ.stats().reinits, 2);
+  // reset_stats() restarts the counters, also across a later CVodeReInit.
+  const long total = integ.stats().steps;
+  integ.reset_stats();
+  EXPECT_EQ(integ.stats().steps, 0);
+  sys.t_end = 4.0;
+  integ.reinit(3.0, x, 4.0);
+  integ.advance(4.0);
+  EXPECT_GT(integ.stats().steps, 0);
+  EXPECT_LT(integ.stats().steps, total);
+  EXPECT_EQ(integ.stats().reinits, 1);
 }
 
 TEST(Integrator, BlowUpFailsWithTimeFlagAndWorstStates) {

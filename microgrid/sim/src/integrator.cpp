@@ -62,6 +62,7 @@ struct Integrator::Impl {
   int n = 0;
   std::exception_ptr callback_error;  // an exception thrown by the system inside a callback
   IntegratorStats base;               // counters accumulated over previous segments (CVodeReInit resets CVODE's)
+  IntegratorStats accumulated;        // base + the current segment's CVODE counters
 
   ~Impl() {
     if (mem) CVodeFree(&mem);
@@ -162,7 +163,7 @@ void Integrator::reinit(double t, const Eigen::Ref<const Eigen::VectorXd>& x, do
   if (!x.allFinite()) throw std::invalid_argument("integrator: reinit with a non-finite state");
   if (!(t_stop > t)) throw std::invalid_argument("integrator: stop time must be later than the start time");
   update_stats();
-  m.base = stats_;
+  m.base = m.accumulated;
   x_ = x;
   t_ = t;
   std::copy(x_.data(), x_.data() + m.n, N_VGetArrayPointer(m.y));
@@ -171,7 +172,7 @@ void Integrator::reinit(double t, const Eigen::Ref<const Eigen::VectorXd>& x, do
   check(CVodeSetStopTime(m.mem, std::isfinite(t_stop) ? t_stop : t + 1e300), "CVodeSetStopTime");
   if (reinit_count_ > 0) ++m.base.reinits;
   ++reinit_count_;
-  stats_ = m.base;
+  update_stats();
 }
 
 const Eigen::VectorXd& Integrator::advance(double t_out) {
@@ -215,7 +216,22 @@ void Integrator::update_stats() {
   if (CVodeGetLastStep(m.mem, &h) == CV_SUCCESS) s.last_step = h;
   int q = 0;
   if (CVodeGetLastOrder(m.mem, &q) == CV_SUCCESS) s.last_order = q;
+  m.accumulated = s;
   stats_ = s;
+  stats_.steps -= offset_.steps;
+  stats_.rhs_evals -= offset_.rhs_evals;
+  stats_.jac_evals -= offset_.jac_evals;
+  stats_.lin_setups -= offset_.lin_setups;
+  stats_.err_test_fails -= offset_.err_test_fails;
+  stats_.nonlin_iters -= offset_.nonlin_iters;
+  stats_.nonlin_conv_fails -= offset_.nonlin_conv_fails;
+  stats_.reinits -= offset_.reinits;
+}
+
+void Integrator::reset_stats() {
+  update_stats();
+  offset_ = impl_->accumulated;
+  stats_ = {};
 }
 
 void Integrator::fail(int flag, const char* call) {

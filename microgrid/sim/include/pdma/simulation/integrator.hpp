@@ -90,7 +90,8 @@ class Integrator {
   double t() const noexcept { return t_; }
   const Eigen::VectorXd& x() const noexcept { return x_; }
   const IntegratorStats& stats() const noexcept { return stats_; }
-  void reset_stats() noexcept { stats_ = {}; }
+  /// Restarts every counter at zero (the next stats() counts from here).
+  void reset_stats();
   const IntegratorSettings& settings() const noexcept { return settings_; }
   OdeSystem& system() noexcept { return system_; }
   /// The state names of the system (cached at construction).
@@ -106,7 +107,8 @@ class Integrator {
   std::vector<std::string> names_;
   Eigen::VectorXd x_;
   double t_ = 0.0;
-  IntegratorStats stats_;
+  IntegratorStats stats_;   // reported: accumulated since construction minus offset_
+  IntegratorStats offset_;  // the accumulated counters at the last reset_stats()
   long reinit_count_ = 0;
   std::unique_ptr<Impl> impl_;
 };
