@@ -2,9 +2,12 @@
 //   exact per graph at N = 10, 16, 20; brute force at N = 10 in the same run (the ratio exact / brute force);
 //   GA, greedy and degree per graph at N = 10, 30, 100 with their gap to exact where exact is known.
 // Each benchmark cycles through a fixed, seeded set of graphs; "per graph" = iteration time.
-// Run:  bench_pinning --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// Run:  bench_pinning --benchmark_filter='Exact|Brute|/10$' --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//       bench_pinning --benchmark_filter='(Ga|Greedy|Degree)/(30|100)$' --benchmark_min_time=0.01   (one pass each)
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <ctime>
 #include <map>
 #include <memory>
 #include <vector>
@@ -53,6 +56,9 @@ void run_solver(benchmark::State& state, const Solver& solver, int n, int count,
     i = (i + 1) % gs.size();
   }
   state.counters["evals_per_graph"] = benchmark::Counter(static_cast<double>(evals) / state.iterations());
+  double card = 0;
+  for (std::size_t j = 0; j < gs.size(); ++j) card += solver.solve(gs[j], j).cardinality;
+  state.counters["card_mean"] = card / gs.size();
   if (gap) {  // quality against exact, over every graph of the set (outside the timed loop)
     const auto& ex = exact_results(n, count);
     double dk = 0, dl = 0, same_k = 0, same_set = 0;
@@ -72,9 +78,26 @@ void run_solver(benchmark::State& state, const Solver& solver, int n, int count,
   }
 }
 
+double thread_cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e6 * static_cast<double>(ts.tv_sec) + 1e-3 * static_cast<double>(ts.tv_nsec);
+}
+
 void BM_Exact(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  run_solver(state, ExactSolver(), n, n <= 10 ? 1000 : 200, false);
+  const int count = n <= 10 ? 1000 : 200;
+  run_solver(state, ExactSolver(), n, count, false);
+  // Per-graph median of the thread CPU time (one pass over the set, outside the timed loop).
+  std::vector<double> t;
+  const ExactSolver exact;
+  for (const Graph& g : graphs(n, count)) {
+    const double t0 = thread_cpu_us();
+    benchmark::DoNotOptimize(exact.solve(g).lambda_min);
+    t.push_back(thread_cpu_us() - t0);
+  }
+  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+  state.counters["graph_median_cpu_us"] = t[t.size() / 2];
 }
 BENCHMARK(BM_Exact)->Arg(10)->Arg(16)->Arg(20)->Unit(benchmark::kMicrosecond);
 
@@ -89,21 +112,29 @@ void BM_BruteForce(benchmark::State& state) {
 }
 BENCHMARK(BM_BruteForce)->Arg(10)->Unit(benchmark::kMicrosecond);
 
+// Default GaSettings (population 60, 80 generations, stall 25) at N = 10 and 30; at N = 100 a reduced budget
+// (population 30, 20 generations, stall 10), which keeps one solve to seconds.
 void BM_Ga(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  run_solver(state, GaSolver({}, GaSettings{}), n, n <= 10 ? 200 : 20, n <= 20);
+  GaSettings s;
+  if (n >= 100) {
+    s.population = 30;
+    s.generations = 20;
+    s.stall_generations = 10;
+  }
+  run_solver(state, GaSolver({}, s), n, n <= 10 ? 200 : (n <= 30 ? 5 : 2), n <= 20);
 }
 BENCHMARK(BM_Ga)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMillisecond);
 
 void BM_Greedy(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  run_solver(state, GreedySolver(), n, n <= 10 ? 1000 : 50, n <= 20);
+  run_solver(state, GreedySolver(), n, n <= 10 ? 1000 : (n <= 30 ? 20 : 2), n <= 20);
 }
-BENCHMARK(BM_Greedy)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Greedy)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMillisecond);
 
 void BM_Degree(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  run_solver(state, DegreeSolver(), n, n <= 10 ? 1000 : 50, n <= 20);
+  run_solver(state, DegreeSolver(), n, n <= 10 ? 1000 : (n <= 30 ? 50 : 10), n <= 20);
 }
 BENCHMARK(BM_Degree)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMicrosecond);
 
