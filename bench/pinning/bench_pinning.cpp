@@ -128,13 +128,13 @@ BENCHMARK(BM_Ga)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMillisecond);
 
 void BM_Greedy(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  run_solver(state, GreedySolver(), n, n <= 10 ? 1000 : (n <= 30 ? 20 : 2), n <= 20);
+  run_solver(state, GreedySolver(), n, n <= 10 ? 1000 : (n <= 30 ? 5 : 2), n <= 20);
 }
 BENCHMARK(BM_Greedy)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMillisecond);
 
 void BM_Degree(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  run_solver(state, DegreeSolver(), n, n <= 10 ? 1000 : (n <= 30 ? 50 : 10), n <= 20);
+  run_solver(state, DegreeSolver(), n, n <= 10 ? 1000 : (n <= 30 ? 5 : 2), n <= 20);
 }
 BENCHMARK(BM_Degree)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMicrosecond);
 
