@@ -118,7 +118,7 @@ void run(const DecideOptions& o) {
             << "rate:         " << fmt(r.rate, 6) << " 1/s   (Gc * lambda_min, Gc = " << fmt(params.control_gain, 6)
             << "; required rho* = " << fmt(params.rho_star, 6) << ")\n"
             << "feasible:     " << (r.feasible ? "yes" : "no") << "\n"
-            << "optimal:      " << (r.optimal ? "yes (proven)" : "not proven") << "\n"
+            << "optimal:      " << (!o.set.empty() ? "n/a (a given set)" : r.optimal ? "yes (proven)" : "not proven") << "\n"
             << "time:         " << fmt(elapsed_us, 4) << " us\n";
 }
 
