@@ -90,8 +90,9 @@ double non_negative(ObjectReader& r, std::string_view key) {
 double reactance(ObjectReader& r, Units u, const Base& b) {
   const bool hasX = r.has("X"), hasL = r.has("L");
   if (hasX && hasL) r.fail("L", "give either X or L, not both");
-  if (!hasX && !hasL) r.fail(u == Units::SI ? "X" : "X", "missing (required: the series reactance X" +
-                                                              std::string(u == Units::SI ? " [ohm] or L [H])" : " [p.u.])"));
+  if (!hasX && !hasL)
+    r.fail("X", std::string("missing (required: the series reactance X") +
+                    (u == Units::SI ? " [ohm at f_base] or L [H])" : " [p.u. at f_base])"));
   if (hasL) {
     if (u != Units::SI) r.fail("L", "an inductance in henry needs \"units\": \"si\"; give X in p.u.");
     const double L = r.get<double>("L");
