@@ -1,14 +1,15 @@
-// Exact solver for (33)-(34) by a depth-first search over pin/no-pin decisions with an incremental Cholesky
-// factorisation. See docs/pinning.md for the argument that the result is optimal.
+// Exact solver for (33)-(34) by a depth-first search over pin/no-pin decisions with an incremental (right-looking)
+// LDL^T elimination. See docs/pinning.md for the argument that the result is optimal.
 //
-// M_S(t) = L + C Psi_S - t I. Agents are decided in the order 0..N-1; the leading i x i block of M_S(t) depends only
-// on the decisions for agents 0..i-1, so row i of its Cholesky factor is computed once per search node. A leading
-// principal block that is not positive definite means lambda_min(M_S) <= t for every completion (Cauchy interlacing),
-// so the whole subtree is cut. For each cardinality k (from the number of connected components upwards) the
-// search runs with t = mu* (1 - 1e-12); the first set reached is feasible and k* = k. The search then continues
-// in the same order with t raised to lambda_min(best) (1 + 1e-12): a later set replaces the incumbent only when it is
-// better by more than the tie tolerance, which is the tie rule (lexicographically smallest agent list) because
-// sets of one size are visited in lexicographic order (pin branch first).
+// M_S(t) = L + C Psi_S - t I. Agents are decided in the order 0..N-1; after agents 0..i-1 are eliminated, the Schur
+// complement T_i depends on later pins only through +C on their diagonal, so each search node costs one rank-one
+// update. A non-positive pivot means the leading block is not positive definite, hence lambda_min(M_S) <= t for every
+// completion (Cauchy interlacing), and the subtree is cut; a Schur-diagonal look-ahead and a Rayleigh-quotient bound
+// cut more. For each cardinality k (from a Rayleigh lower bound upwards) the search runs with t = mu* (1 - 1e-12);
+// the first set reached is feasible and k* = k. The search then continues in the same order with t raised to
+// lambda_min(best) (1 + 1e-12): a later set replaces the incumbent only when it is better by more than the tie
+// tolerance, which is the tie rule (lexicographically smallest agent list) because sets of one size are visited in
+// lexicographic order (pin branch first).
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
