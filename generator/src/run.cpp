@@ -12,8 +12,10 @@
 
 #include <signal.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
+#include <future>
 #include <cinttypes>
 #include <csignal>
 #include <cstdio>
@@ -282,7 +284,30 @@ RunSummary run_generation(const GeneratorConfig& config, const RunOptions& opt) 
   };
 
   ChunkGenerator gen(config);
-  dataset::Rows rows(config.n_agents);
+  // Two buffers: chunk k is written (HDF5, fsync, rename, index) by a writer thread while chunk k+1 is computed.
+  std::array<dataset::Rows, 2> buffers = {dataset::Rows(config.n_agents), dataset::Rows(config.n_agents)};
+  int current = 0;
+  std::future<void> pending;
+  auto wait_pending = [&] {
+    if (pending.valid()) pending.get();  // rethrows the writer's exception
+  };
+  auto write_part = [&](std::int64_t c, std::int64_t first, std::int64_t count, const dataset::Rows& rows) {
+    dataset::Attributes pa = config.attributes();
+    pa.shard_first_topology = first;
+    pa.shard_n_topologies = count;
+    const std::filesystem::path p = parts / part_name(c);
+    const std::filesystem::path tmp = p.string() + ".tmp";
+    {
+      dataset::DatasetWriter w(tmp, pa);
+      w.append(rows);
+      w.set_complete();
+      w.close();
+    }
+    std::filesystem::rename(tmp, p);
+    sync_directory(p);
+    part_rows[static_cast<std::size_t>(c)] = static_cast<std::int64_t>(rows.size());
+    if (comm.rank() == 0) update_index();
+  };
   std::int64_t totals[2] = {my_topologies, my_samples};  // all ranks: topologies and samples done
   comm.sum(totals, 2);
   const std::int64_t topologies_at_start = totals[0];
@@ -330,33 +355,25 @@ RunSummary run_generation(const GeneratorConfig& config, const RunOptions& opt) 
         const std::int64_t count = std::min<std::int64_t>(config.chunk_size, config.n_topologies - first);
         const std::int64_t base_t = totals[0], base_s = totals[1];
         const double spt = base_t > 0 ? static_cast<double>(base_s) / static_cast<double>(base_t) : 0.0;
+        dataset::Rows& rows = buffers[static_cast<std::size_t>(current)];
         gen.generate(first, count, rows, sum.threads, [&](std::int64_t done) {
           // Within a chunk only this rank's count is known; other ranks are assumed to keep pace.
           const std::int64_t est = done * comm.size();
           report(base_t + est, base_s + static_cast<std::int64_t>(spt * static_cast<double>(est)), false);
         });
-        dataset::Attributes pa = config.attributes();
-        pa.shard_first_topology = first;
-        pa.shard_n_topologies = count;
-        const std::filesystem::path p = parts / part_name(c);
-        const std::filesystem::path tmp = p.string() + ".tmp";
-        {
-          dataset::DatasetWriter w(tmp, pa);
-          w.append(rows);
-          w.set_complete();
-          w.close();
-        }
-        std::filesystem::rename(tmp, p);
-        sync_directory(p);
-        part_rows[static_cast<std::size_t>(c)] = static_cast<std::int64_t>(rows.size());
+        wait_pending();
+        pending = std::async(std::launch::async, write_part, c, first, count, std::cref(rows));
+        current ^= 1;
         round_delta[0] = count;
         round_delta[1] = static_cast<std::int64_t>(rows.size());
         samples_this_run += round_delta[1];
+      } else if (comm.rank() == 0) {
+        wait_pending();
+        update_index();  // other ranks' parts
       }
       comm.sum(round_delta, 2);
       totals[0] += round_delta[0];
       totals[1] += round_delta[1];
-      if (comm.rank() == 0) update_index();
     } catch (const std::exception& e) {
       if (comm.size() > 1) comm.abort_job(e.what());
       throw;
@@ -367,6 +384,13 @@ RunSummary run_generation(const GeneratorConfig& config, const RunOptions& opt) 
       stopped = true;
       break;
     }
+  }
+  try {
+    wait_pending();
+    if (comm.rank() == 0) update_index();
+  } catch (const std::exception& e) {
+    if (comm.size() > 1) comm.abort_job(e.what());
+    throw;
   }
   const double loop_s = seconds_since(t_loop);
   report(totals[0], totals[1], true);
