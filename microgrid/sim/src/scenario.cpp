@@ -370,7 +370,12 @@ void validate_against_case(const Scenario& s, const CaseInfo& c, std::string_vie
   const std::set<pinning::Edge> original = present;
   std::vector<bool> connected(static_cast<std::size_t>(c.n_dg), true);
   auto link_text = [](const pinning::Edge& e) {
-    return "[" + std::to_string(e.u + 1) + ", " + std::to_string(e.v + 1) + "]";
+    std::string t(1, '[');
+    t += std::to_string(e.u + 1);
+    t += ", ";
+    t += std::to_string(e.v + 1);
+    t += ']';
+    return t;
   };
   if (s.policy.kind == PolicyKind::fixed)
     for (std::size_t i = 0; i < s.policy.set.size(); ++i)
