@@ -7,6 +7,7 @@ include(GoogleTest)
 function(pdma_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main pdma_internal)
   target_compile_definitions(${name} PRIVATE
     PDMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
