@@ -569,7 +569,7 @@ std::string DatasetReader::content_hash() const {
       sha.update(buf.data(), buf.size());
     }
   }
-  return sha.hex_digest();
+  return sha.hex();
 }
 
 Attributes read_attributes(const std::filesystem::path& path) {

@@ -154,7 +154,7 @@ TEST(DatasetLayout, ReadBackWithTheHdf5CApi) {
   sha.update(opt.data(), opt.size());
   sha.update(topo.data(), topo.size() * 4);
   sha.update(removed.data(), removed.size() * 2);
-  EXPECT_EQ(sha.hex_digest(), printed_hash);
+  EXPECT_EQ(sha.hex(), printed_hash);
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include <string_view>
 #include <vector>
 
+#include "pdma/infer/sha256.hpp"
 #include "pdma/pinning/rate.hpp"
 
 namespace pdma::dataset {
@@ -94,24 +95,8 @@ struct Rows {
   void check_shapes() const;
 };
 
-/// SHA-256 (FIPS 180-4), incremental.
-class Sha256 {
- public:
-  Sha256() noexcept;
-  /// Adds bytes to the message.
-  void update(const void* data, std::size_t size) noexcept;
-  /// Finishes and returns the 32-byte digest (the object is then reset).
-  std::array<std::uint8_t, 32> digest() noexcept;
-  /// Finishes and returns the digest as 64 lower-case hex digits (the object is then reset).
-  std::string hex_digest();
-
- private:
-  void block(const std::uint8_t* p) noexcept;
-  std::array<std::uint32_t, 8> h_{};
-  std::array<std::uint8_t, 64> buf_{};
-  std::size_t buf_len_ = 0;
-  std::uint64_t total_ = 0;
-};
+/// SHA-256 (FIPS 180-4), incremental: the one implementation, shared with model-file hashes (pdma::infer).
+using Sha256 = infer::Sha256;
 
 /// Reads a dataset file (complete or not) and validates its schema on open.
 /// Thread-safety: one reader per thread (HDF5 serial library).
