@@ -8,6 +8,8 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include "pdma/io/json_reader.hpp"
@@ -28,7 +30,8 @@ inline std::filesystem::path tmp_file(const std::string& name) {
 
 /// Runs a shell command; returns its exit code and captures stdout (and stderr) into `out`.
 inline int run(const std::string& cmd, std::string& out) {
-  const std::filesystem::path f = tmp_file("cmd_output.txt");
+  // One file per test process: ctest runs tests in parallel processes.
+  const std::filesystem::path f = tmp_file("cmd_output_" + std::to_string(::getpid()) + ".txt");
   const int rc = std::system((cmd + " > '" + f.string() + "' 2>&1").c_str());
   std::ifstream in(f);
   std::stringstream ss;

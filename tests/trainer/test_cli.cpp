@@ -9,6 +9,8 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include "pdma/generator/dataset.hpp"
@@ -62,7 +64,8 @@ void write_dataset(const fs::path& path, int topologies, std::uint64_t seed) {
 }
 
 int run(const std::string& args, std::string* out = nullptr) {
-  const std::string log = std::string(PDMA_TEST_TMP) + "/cli_out.txt";
+  // One file per test process: ctest runs tests in parallel processes.
+  const std::string log = std::string(PDMA_TEST_TMP) + "/cli_out_" + std::to_string(::getpid()) + ".txt";
   const int rc = std::system((std::string(PDMA_EXE) + " " + args + " > " + log + " 2>&1").c_str());
   if (out) {
     std::ifstream in(log);
