@@ -6,7 +6,7 @@ function(pdma_add_bench name)
   target_compile_definitions(${name} PRIVATE PDMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
 
-foreach(part pinning generator infer trainer microgrid simulation)
+foreach(part pinning generator infer trainer microgrid simulation pipeline)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -2,7 +2,7 @@
 file(GLOB PDMA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(pdma ${PDMA_CLI_SOURCES})
 target_link_libraries(pdma PRIVATE CLI11::CLI11 pdma::json pdma_internal)
-foreach(lib pdma_pinning pdma_generator pdma_infer pdma_trainer pdma_microgrid pdma_simulation)
+foreach(lib pdma_pinning pdma_generator pdma_infer pdma_trainer pdma_microgrid pdma_simulation pdma_pipeline)
   if(TARGET ${lib})
     target_link_libraries(pdma PRIVATE ${lib})
   endif()
