@@ -6,6 +6,6 @@ add_library(pdma::simulation ALIAS pdma_simulation)
 set_target_properties(pdma_simulation PROPERTIES EXPORT_NAME simulation OUTPUT_NAME pdma_simulation)
 target_include_directories(pdma_simulation PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(pdma_simulation
-  PUBLIC Eigen3::Eigen pdma::pinning pdma::json
+  PUBLIC Eigen3::Eigen pdma::pinning pdma::json pdma::microgrid pdma::infer
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense hdf5::hdf5
           pdma_internal)
