@@ -67,6 +67,7 @@ Model::Model(Case c, ControlMode mode) : c_(std::move(c)), mode_(mode), ad_(std:
   for (int k = 0; k < m_; ++k) dg_at_bus_[static_cast<std::size_t>(c_.dgs[static_cast<std::size_t>(k)].bus)].push_back(k);
   adj_ = Eigen::MatrixXd::Zero(m_, m_);
   psi_ = Eigen::VectorXd::Zero(m_);
+  connected_.assign(static_cast<std::size_t>(m_), 1);
   set_communication(c_.secondary.links);
   set_pinned(c_.secondary.pinned);
   vb_.assign(static_cast<std::size_t>(2 * nb_ + 3 * m_), 0.0);
@@ -77,7 +78,7 @@ Model::~Model() = default;
 Model::Model(const Model& o)
     : c_(o.c_), mode_(o.mode_), n_(o.n_), m_(o.m_), nb_(o.nb_), line0_(o.line0_), load0_(o.load0_), sec0_(o.sec0_),
       names_(o.names_), load_r0_(o.load_r0_), load_x0_(o.load_x0_), adj_(o.adj_), psi_(o.psi_),
-      dg_at_bus_(o.dg_at_bus_), vb_(o.vb_), ad_(std::make_unique<AdWork>()) {}
+      connected_(o.connected_), dg_at_bus_(o.dg_at_bus_), vb_(o.vb_), ad_(std::make_unique<AdWork>()) {}
 Model& Model::operator=(const Model& o) {
   if (this != &o) {
     Model tmp(o);
@@ -146,6 +147,12 @@ void Model::set_pinned(const std::vector<int>& pinned) {
   if (ad_) ad_->pattern_ok = false;
 }
 
+void Model::set_dg_connected(int k, bool connected) {
+  if (k < 0 || k >= m_) throw std::invalid_argument("set_dg_connected: DG index " + std::to_string(k) + " out of range");
+  connected_[static_cast<std::size_t>(k)] = connected ? 1 : 0;
+  if (ad_) ad_->pattern_ok = false;
+}
+
 std::vector<int> Model::frozen_states() const {
   std::vector<int> f{dg_state(c_.reference_dg, DgState::delta)};
   if (mode_ == ControlMode::Primary)
@@ -169,6 +176,7 @@ void Model::eval(const T* x, T* dx, T* work) const {
   T* mpP = vm + m_;              // per DG: mp_k P_k
   for (int i = 0; i < 2 * nb_; ++i) vb[i] = T(0.0);
   for (int k = 0; k < m_; ++k) {
+    if (!connected_[static_cast<std::size_t>(k)]) continue;  // tripped: no current into the network
     const T* s = x + kDgStates * k;
     const int b = c_.dgs[static_cast<std::size_t>(k)].bus;
     const T cd = cos(s[0]), sd = sin(s[0]);
@@ -243,6 +251,8 @@ void Model::eval(const T* x, T* dx, T* work) const {
     wk[k] = w;
     vm[k] = vmag;
     mpP[k] = dg.mp * P;
+    if (!connected_[static_cast<std::size_t>(k)])
+      for (int i = 0; i < kDgStates; ++i) f[i] = T(0.0);  // tripped unit: every state held
   }
   // Lines, eq. (6), and RL loads, eq. (7), in the common frame rotating at omega_com.
   for (std::size_t l = 0; l < c_.lines.size(); ++l) {
@@ -262,7 +272,7 @@ void Model::eval(const T* x, T* dx, T* work) const {
   for (int k = 0; k < m_; ++k) {
     T& fw = dx[sec0_ + 2 * k];
     T& fv = dx[sec0_ + 2 * k + 1];
-    if (mode_ == ControlMode::Primary) {
+    if (mode_ == ControlMode::Primary || !connected_[static_cast<std::size_t>(k)]) {
       fw = T(0.0);
       fv = T(0.0);
       continue;

@@ -171,6 +171,12 @@ struct RunWriter::Impl {
   std::vector<char> b_dpol;
   std::vector<std::int32_t> b_dlinks;
   double last_time = -std::numeric_limits<double>::infinity();
+  // The full state at the last set_state(): written by flush() into group `state`.
+  H5Id g_state, d_state_x;
+  bool state_dirty = false;
+  double state_t = 0.0;
+  Eigen::VectorXd state_x;
+  std::vector<std::string> state_names;
 };
 
 RunWriter::RunWriter(const std::filesystem::path& path, const RunMetadata& meta)
@@ -195,6 +201,7 @@ RunWriter::RunWriter(const std::filesystem::path& path, const RunMetadata& meta)
   set_attr_u64(root, "seed", meta.seed, w);
   set_attr(root, "policy", meta.policy, w);
   set_attr(root, "complete", 0, w);
+  set_attr(root, "status", std::string("running"), w);
   set_attr(root, "n_dg", n, w);
   set_attr(root, "omega_ref", meta.omega_ref, w);
   set_attr(root, "V_ref", meta.v_ref, w);
@@ -202,6 +209,9 @@ RunWriter::RunWriter(const std::filesystem::path& path, const RunMetadata& meta)
   set_attr(root, "pinning_gain", meta.pinning_gain, w);
   set_attr(root, "rho_star", meta.rho_star, w);
   set_attr(root, "units", meta.units, w);
+  if (!meta.control_mode.empty()) set_attr(root, "control_mode", meta.control_mode, w);
+  if (!meta.start.empty()) set_attr(root, "start", meta.start, w);
+  if (!meta.model.empty()) set_attr(root, "model", meta.model, w);
 
   const hsize_t cols = static_cast<hsize_t>(n);
   m.time = make_series(root, "time", H5T_NATIVE_DOUBLE, 0, 0, w);
@@ -333,7 +343,8 @@ void RunWriter::flush() {
   Impl& m = *impl_;
   const std::string& w = m.where;
   const hsize_t rows = m.b_time.size();
-  append_rows(m.time, m.b_time.data(), rows, w);
+  // `time` is extended last: a file killed inside flush() has every series at least as long as `time`, and the
+  // reader of an incomplete file keeps the first time.size() rows.
   append_rows(m.omega, m.b_omega.data(), rows, w);
   append_rows(m.v, m.b_v.data(), rows, w);
   append_rows(m.p, m.b_p.data(), rows, w);
@@ -344,12 +355,12 @@ void RunWriter::flush() {
   append_rows(m.pinned, m.b_pinned.data(), rows, w);
   append_rows(m.rate, m.b_rate.data(), rows, w);
   append_rows(m.lambda_min, m.b_lmin.data(), rows, w);
+  append_rows(m.time, m.b_time.data(), rows, w);
   const hsize_t k = m.b_ct.size();
-  append_rows(m.comm_time, m.b_ct.data(), k, w);
   append_rows(m.comm_adj, m.b_adj.data(), k, w);
   append_rows(m.comm_active, m.b_act.data(), k, w);
+  append_rows(m.comm_time, m.b_ct.data(), k, w);
   const hsize_t d = m.b_dt.size();
-  append_rows(m.dec_time, m.b_dt.data(), d, w);
   append_rows(m.dec_eff, m.b_de.data(), d, w);
   append_rows(m.dec_rate, m.b_dr.data(), d, w);
   append_rows(m.dec_lmin, m.b_dl.data(), d, w);
@@ -358,13 +369,52 @@ void RunWriter::flush() {
   append_rows(m.dec_links, m.b_dlinks.data(), d, w);
   append_rows(m.dec_set, m.b_dset.data(), d, w);
   append_rows(m.dec_policy, m.b_dpol.data(), d, w);
+  append_rows(m.dec_time, m.b_dt.data(), d, w);
   for (auto* b : {&m.b_time, &m.b_omega, &m.b_v, &m.b_p, &m.b_q, &m.b_onl, &m.b_vnl, &m.b_node, &m.b_rate, &m.b_lmin,
                   &m.b_ct, &m.b_dt, &m.b_de, &m.b_dr, &m.b_dl, &m.b_dlat})
     b->clear();
   for (auto* b : {&m.b_pinned, &m.b_adj, &m.b_act, &m.b_df, &m.b_dset}) b->clear();
   m.b_dpol.clear();
   m.b_dlinks.clear();
+  if (m.state_dirty) write_state();
   ok(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), w, "flush the file");
+}
+
+void RunWriter::set_state(double t, const Eigen::VectorXd& x, const std::vector<std::string>& names) {
+  if (!impl_) throw std::logic_error("run file: set_state after finish");
+  Impl& m = *impl_;
+  if (static_cast<Eigen::Index>(names.size()) != x.size())
+    throw std::invalid_argument("run file: set_state needs one name per state");
+  if (m.d_state_x && (x.size() != m.state_x.size() || names != m.state_names))
+    throw std::invalid_argument("run file: the state layout changed during the run");
+  m.state_t = t;
+  m.state_x = x;
+  if (!m.d_state_x) m.state_names = names;
+  m.state_dirty = true;
+}
+
+void RunWriter::write_state() {
+  Impl& m = *impl_;
+  const std::string& w = m.where;
+  const hsize_t n = static_cast<hsize_t>(m.state_x.size());
+  if (!m.d_state_x) {
+    m.g_state = make_group(m.file.get(), "state", w);
+    std::size_t len = 1;
+    for (const auto& s : m.state_names) len = std::max(len, s.size());
+    H5Id t = checked(H5Tcopy(H5T_C_S1), H5Tclose, w, "copy a string type");
+    ok(H5Tset_size(t.get(), len), w, "size a string type");
+    ok(H5Tset_strpad(t.get(), H5T_STR_NULLPAD), w, "pad a string type");
+    std::vector<char> buf(n * len, '\0');
+    for (hsize_t i = 0; i < n; ++i) std::copy(m.state_names[i].begin(), m.state_names[i].end(), buf.begin() + i * len);
+    write_static(m.g_state.get(), "names", t.get(), buf.data(), n, w);
+    H5Id space = checked(H5Screate_simple(1, &n, nullptr), H5Sclose, w, "create a dataspace");
+    m.d_state_x = checked(H5Dcreate2(m.g_state.get(), "x", H5T_NATIVE_DOUBLE, space.get(), H5P_DEFAULT, H5P_DEFAULT,
+                                     H5P_DEFAULT), H5Dclose, w, "create dataset state/x");
+  }
+  ok(H5Dwrite(m.d_state_x.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.state_x.data()), w,
+     "write state/x");
+  set_attr(m.g_state.get(), "time", m.state_t, w);
+  m.state_dirty = false;
 }
 
 namespace {
@@ -387,6 +437,7 @@ void RunWriter::finish(const IntegratorStats& stats, double wall_time_s) {
   flush();
   write_stats(m.file.get(), stats, wall_time_s, m.where);
   set_attr(m.file.get(), "complete", 1, m.where);
+  set_attr(m.file.get(), "status", std::string("complete"), m.where);
   ok(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), m.where, "flush the file");
   impl_.reset();  // closes every handle, the file last (declared first)
 }
@@ -397,6 +448,18 @@ void RunWriter::abort(const std::string& error, const IntegratorStats& stats, do
   flush();
   write_stats(m.file.get(), stats, wall_time_s, m.where);
   set_attr(m.file.get(), "error", error, m.where);
+  set_attr(m.file.get(), "status", std::string("failed"), m.where);
+  ok(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), m.where, "flush the file");
+  impl_.reset();
+}
+
+void RunWriter::interrupt(const std::string& reason, const IntegratorStats& stats, double wall_time_s) {
+  if (!impl_) return;
+  Impl& m = *impl_;
+  flush();
+  write_stats(m.file.get(), stats, wall_time_s, m.where);
+  set_attr(m.file.get(), "error", reason, m.where);
+  set_attr(m.file.get(), "status", std::string("interrupted"), m.where);
   ok(H5Fflush(m.file.get(), H5F_SCOPE_GLOBAL), m.where, "flush the file");
   impl_.reset();
 }
@@ -407,6 +470,8 @@ namespace {
 struct Reader {
   std::string where;
   H5Id file;
+  bool lenient = false;  // incomplete file: a series may have more rows than `time` (killed inside a flush)
+  bool rows_ok(hsize_t got, hsize_t want) const { return got == want || (lenient && got > want); }
 
   [[noreturn]] void bad(const std::string& what) const { throw InputError(where + ": " + what); }
 
@@ -465,15 +530,15 @@ struct Reader {
   Eigen::VectorXd vec(const char* path, hsize_t expect_rows) const {
     std::vector<hsize_t> dims;
     auto v = data<double>(path, H5T_NATIVE_DOUBLE, dims);
-    if (dims.size() != 1 || dims[0] != expect_rows)
+    if (dims.size() != 1 || !rows_ok(dims[0], expect_rows))
       bad(std::string("dataset '") + path + "' has " + std::to_string(dims[0]) + " rows, expected " +
           std::to_string(expect_rows));
-    return Eigen::Map<Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+    return Eigen::Map<Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(expect_rows));
   }
   Eigen::MatrixXd mat(const char* path, hsize_t rows, hsize_t cols) const {
     std::vector<hsize_t> dims;
     auto v = data<double>(path, H5T_NATIVE_DOUBLE, dims);
-    if (dims.size() != 2 || dims[0] != rows || dims[1] != cols)
+    if (dims.size() != 2 || !rows_ok(dims[0], rows) || dims[1] != cols)
       bad(std::string("dataset '") + path + "' is not " + std::to_string(rows) + " x " + std::to_string(cols));
     return Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
         v.data(), static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
@@ -512,7 +577,12 @@ RunData read_run(const std::filesystem::path& path) {
   m.pinning_gain = r.attr_num<double>("pinning_gain", H5T_NATIVE_DOUBLE, 0.0);
   m.rho_star = r.attr_num<double>("rho_star", H5T_NATIVE_DOUBLE, 0.0);
   m.units = r.attr_string("units");
+  if (r.has_attr("control_mode")) m.control_mode = r.attr_string("control_mode");
+  if (r.has_attr("start")) m.start = r.attr_string("start");
+  if (r.has_attr("model")) m.model = r.attr_string("model");
   out.complete = r.attr_num<int>("complete", H5T_NATIVE_INT, 0) == 1;
+  out.status = r.has_attr("status") ? r.attr_string("status") : (out.complete ? "complete" : "running");
+  r.lenient = !out.complete;
   if (r.has_attr("error")) out.error = r.attr_string("error");
   auto& s = out.stats;
   s.steps = r.attr_num<std::int64_t>("steps", H5T_NATIVE_INT64, 0, false);
@@ -547,7 +617,7 @@ RunData read_run(const std::filesystem::path& path) {
   }
   {
     auto pin = r.data<std::uint8_t>("pinning/pinned", H5T_NATIVE_UINT8, dims);
-    if (dims.size() != 2 || dims[0] != T || dims[1] != n) r.bad("dataset 'pinning/pinned' has the wrong shape");
+    if (dims.size() != 2 || !r.rows_ok(dims[0], T) || dims[1] != n) r.bad("dataset 'pinning/pinned' has the wrong shape");
     out.pinned = Eigen::Map<Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
         pin.data(), static_cast<Eigen::Index>(T), static_cast<Eigen::Index>(n));
   }
@@ -557,9 +627,9 @@ RunData read_run(const std::filesystem::path& path) {
     auto ct = r.data<double>("comm/time", H5T_NATIVE_DOUBLE, dims);
     const hsize_t K = ct.size();
     auto adj = r.data<std::uint8_t>("comm/adjacency", H5T_NATIVE_UINT8, dims);
-    if (dims.size() != 3 || dims[0] != K || dims[1] != n || dims[2] != n) r.bad("dataset 'comm/adjacency' has the wrong shape");
+    if (dims.size() != 3 || !r.rows_ok(dims[0], K) || dims[1] != n || dims[2] != n) r.bad("dataset 'comm/adjacency' has the wrong shape");
     auto act = r.data<std::uint8_t>("comm/active", H5T_NATIVE_UINT8, dims);
-    if (dims.size() != 2 || dims[0] != K || dims[1] != n) r.bad("dataset 'comm/active' has the wrong shape");
+    if (dims.size() != 2 || !r.rows_ok(dims[0], K) || dims[1] != n) r.bad("dataset 'comm/active' has the wrong shape");
     for (hsize_t k = 0; k < K; ++k) {
       out.graph_time.push_back(ct[k]);
       pinning::Graph g(m.n_dg);
@@ -581,12 +651,12 @@ RunData read_run(const std::filesystem::path& path) {
     auto df = r.data<std::uint8_t>("decisions/feasible", H5T_NATIVE_UINT8, dims);
     auto dn = r.data<std::int32_t>("decisions/n_links", H5T_NATIVE_INT32, dims);
     auto ds = r.data<std::uint8_t>("decisions/set", H5T_NATIVE_UINT8, dims);
-    if (df.size() != D || dn.size() != D || ds.size() != D * n) r.bad("the datasets of 'decisions' differ in length");
+    if (!r.rows_ok(df.size(), D) || !r.rows_ok(dn.size(), D) || !r.rows_ok(ds.size(), D * n)) r.bad("the datasets of 'decisions' differ in length");
     H5Id pt = checked(H5Tcopy(H5T_C_S1), H5Tclose, r.where, "copy a string type");
     H5Tset_size(pt.get(), kPolicyChars);
     H5Tset_strpad(pt.get(), H5T_STR_NULLPAD);
     auto dp = r.data<char>("decisions/policy", pt.get(), dims);
-    if (dp.size() != D * kPolicyChars) r.bad("dataset 'decisions/policy' has the wrong length");
+    if (!r.rows_ok(dp.size(), D * kPolicyChars)) r.bad("dataset 'decisions/policy' has the wrong length");
     for (hsize_t k = 0; k < D; ++k) {
       Decision d;
       d.time = dt[k];
@@ -608,6 +678,47 @@ RunData read_run(const std::filesystem::path& path) {
       out.decisions.push_back(std::move(d));
     }
   }
+  return out;
+}
+
+StateSnapshot read_state(const std::filesystem::path& path) {
+  quiet_hdf5();
+  Reader r;
+  r.where = path.string();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(r.where + ": no such file");
+  if (H5Fis_hdf5(r.where.c_str()) <= 0) throw InputError(r.where + ": not an HDF5 file");
+  const hid_t f = H5Fopen(r.where.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw InputError(r.where + ": cannot be opened as an HDF5 file");
+  r.file = H5Id(f, H5Fclose);
+  if (!r.has("state/x") || !r.has("state/names"))
+    r.bad("no state stored (expected the datasets state/x and state/names, as a pdma run file has)");
+  StateSnapshot out;
+  std::vector<hsize_t> dims;
+  auto x = r.data<double>("state/x", H5T_NATIVE_DOUBLE, dims);
+  if (dims.size() != 1) r.bad("dataset 'state/x' must be 1-D");
+  out.x = Eigen::Map<Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
+  {
+    H5Id d = checked(H5Dopen2(r.file.get(), "state/names", H5P_DEFAULT), H5Dclose, r.where, "open state/names");
+    H5Id t = checked(H5Dget_type(d.get()), H5Tclose, r.where, "get a dataset type");
+    if (H5Tget_class(t.get()) != H5T_STRING || H5Tis_variable_str(t.get()) > 0)
+      r.bad("dataset 'state/names' is not of fixed-length strings");
+    const std::size_t len = H5Tget_size(t.get());
+    auto buf = r.data<char>("state/names", t.get(), dims);
+    if (dims.size() != 1 || dims[0] != static_cast<hsize_t>(out.x.size()))
+      r.bad("dataset 'state/names' needs one name per entry of state/x");
+    for (hsize_t i = 0; i < dims[0]; ++i) {
+      std::string name(buf.data() + i * len, len);
+      name.resize(std::strlen(name.c_str()));
+      out.names.push_back(std::move(name));
+    }
+  }
+  H5Id g = checked(H5Gopen2(r.file.get(), "state", H5P_DEFAULT), H5Gclose, r.where, "open group state");
+  if (H5Aexists(g.get(), "time") > 0) {
+    H5Id a = checked(H5Aopen(g.get(), "time", H5P_DEFAULT), H5Aclose, r.where, "open attribute state.time");
+    ok(H5Aread(a.get(), H5T_NATIVE_DOUBLE, &out.time), r.where, "read attribute state.time");
+  }
+  if (!out.x.allFinite()) r.bad("dataset 'state/x' has a non-finite entry");
   return out;
 }
 

@@ -19,7 +19,9 @@ IntegratorSettings integrator_settings(const SolverSpec& s) {
 
 SimulationResult run_simulation(Plant& plant, const Eigen::VectorXd& x0, const Scenario& sc,
                                 const pinning::Graph& comm0, PolicyEngine& engine, RunWriter& writer,
-                                const IntegratorSettings& settings, double until) {
+                                const IntegratorSettings& settings, double until, const RunControl& control) {
+  if (!(control.flush_interval > 0.0))
+    throw std::invalid_argument("simulation: RunControl.flush_interval must be > 0");
   const auto wall0 = std::chrono::steady_clock::now();
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(); };
   const int m = plant.n_dg();
@@ -34,6 +36,7 @@ SimulationResult run_simulation(Plant& plant, const Eigen::VectorXd& x0, const S
 
   SimulationResult res;
   Integrator integ(plant, settings);
+  const std::vector<std::string> names = plant.state_names();
   pinning::Graph comm = comm0;
   std::vector<bool> active(static_cast<std::size_t>(m), true);
   std::vector<std::uint8_t> pinned(static_cast<std::size_t>(m), 0);
@@ -121,11 +124,19 @@ SimulationResult run_simulation(Plant& plant, const Eigen::VectorXd& x0, const S
   const double step = sc.output_step;
   long k_out = 0;  // next output index: time k_out * step
   auto out_time = [&](long k) { return std::min(static_cast<double>(k) * step, t_final); };
+  auto stop_requested = [&] { return control.stop && control.stop->load(std::memory_order_relaxed); };
+  double last_flush = 0.0;
+  auto flush = [&] {
+    writer.set_state(t, x, names);
+    writer.flush();
+    last_flush = t;
+  };
   record(0.0, x);
   k_out = 1;
-  apply_boundary(0.0);
   try {
-    while (t < t_final - eps) {
+    apply_boundary(0.0);
+    flush();
+    while (t < t_final - eps && !res.interrupted) {
       double boundary = t_final;
       if (next_event < sc.events.size()) boundary = std::min(boundary, sc.events[next_event].time);
       if (!pending.empty()) boundary = std::min(boundary, pending.front().time);
@@ -144,25 +155,42 @@ SimulationResult run_simulation(Plant& plant, const Eigen::VectorXd& x0, const S
           record(t, x);
           ++k_out;
           if (target == boundary || target >= t_final) break;
+          if (stop_requested()) {
+            res.interrupted = true;
+            break;
+          }
+          if (t - last_flush >= control.flush_interval) flush();
         } else {
           x = integ.advance(boundary);
           t = boundary;
           break;
         }
       }
+      if (res.interrupted) break;
       apply_boundary(t);
-      writer.flush();
+      flush();
+      if (t < t_final - eps && stop_requested()) res.interrupted = true;
     }
-  } catch (const SolverError& e) {
+  } catch (const std::exception& e) {
     res.stats = integ.stats();
-    writer.abort(e.what(), res.stats, wall());
+    try {
+      // Keep the last good state: a SolverError leaves the integrator at its last successful step.
+      writer.set_state(integ.t() > t ? integ.t() : t, integ.t() > t ? integ.x() : x, names);
+      writer.abort(e.what(), res.stats, wall());
+    } catch (...) {  // the original error matters more than a failing write
+    }
     throw;
   }
   res.stats = integ.stats();
   res.t_end = t;
   res.wall_time_s = wall();
   res.decisions = engine.decisions();
-  writer.finish(res.stats, res.wall_time_s);
+  if (res.interrupted) {
+    writer.set_state(t, x, names);
+    writer.interrupt("interrupted at t = " + std::to_string(t) + " s", res.stats, res.wall_time_s);
+  } else {
+    writer.finish(res.stats, res.wall_time_s);
+  }
   return res;
 }
 

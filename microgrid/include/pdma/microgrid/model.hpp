@@ -109,6 +109,13 @@ class Model {
   const Eigen::MatrixXd& adjacency() const { return adj_; }
   /// The pinning diagonal psi currently in force (m, 0/1).
   const Eigen::VectorXd& pinning() const { return psi_; }
+  /// Connects or disconnects DG k (0-based) at its bus. A disconnected DG injects no current into the network and
+  /// its 15 states (inverter and set points) are held (derivative 0): the unit is tripped with its controllers
+  /// frozen. Its links and pin still count in (22)/(24) unless the caller removes them (set_communication,
+  /// set_pinned). Throws std::invalid_argument on a bad index.
+  void set_dg_connected(int k, bool connected);
+  /// Whether DG k is connected (true unless set_dg_connected(k, false)).
+  bool dg_connected(int k) const { return connected_[static_cast<std::size_t>(k)] != 0; }
 
   /// Node voltages (common frame) implied by a state, eq. (8): column 0 = D, column 1 = Q, one row per bus.
   Eigen::MatrixXd bus_voltages(const Eigen::Ref<const Eigen::VectorXd>& x) const;
@@ -131,6 +138,7 @@ class Model {
   std::vector<double> load_r0_, load_x0_;
   Eigen::MatrixXd adj_;
   Eigen::VectorXd psi_;
+  std::vector<char> connected_;          ///< per DG: 1 = connected
   std::vector<std::vector<int>> dg_at_bus_;
   mutable std::vector<double> vb_;       ///< work: node voltages (2 per bus)
   struct AdWork;

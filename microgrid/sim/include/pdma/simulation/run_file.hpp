@@ -1,8 +1,10 @@
 // The run file (HDF5, documented in docs/formats.md, "Run file (HDF5)"): the time series of a time-domain run, one
 // dataset per quantity with one column per DG, the pinning set and rate in force over time, the communication
 // graph at each stage and the decision events. Written incrementally: rows are buffered and written + flushed by
-// flush() (once per integration segment), so a killed run stays readable up to its last flush; the root attribute
-// `complete` is 0 until finish().
+// flush() (once per integration segment and at least every RunControl::flush_interval of simulated time), so a
+// killed run stays readable up to its last flush; the root attribute `complete` is 0 until finish() and `status`
+// says "running" (or killed), "complete", "interrupted" or "failed". The group `state` holds the full state vector at
+// the last flush (a run can be restarted from it: `pdma simulate --from RUN.h5`).
 #pragma once
 
 #include <cstdint>
@@ -37,6 +39,10 @@ struct RunMetadata {
   double pinning_gain = 1.0;       ///< C
   double rho_star = 10.0;          ///< 1/s
   std::string units = "p.u.";      ///< units of every DG quantity
+  // Provenance (optional; written as root attributes when not empty).
+  std::string control_mode;        ///< "secondary" | "primary"
+  std::string start;               ///< where the initial state came from ("powerflow", "zero", "file:<path>")
+  std::string model;               ///< dnn: the model file and its sha256 ("<path> sha256:<hex>")
 };
 
 /// One recorded instant. Vectors have n_dg entries (node_v: node_ids.size()).
@@ -69,14 +75,21 @@ class RunWriter {
   void flush();
   /// Flushes, stores the solver statistics and wall time, sets complete = 1 and closes the file.
   void finish(const IntegratorStats& stats, double wall_time_s);
-  /// Flushes and stores a failure message (attribute `error`); complete stays 0. The file is closed.
+  /// Flushes and stores a failure message (attribute `error`, status "failed"); complete stays 0. The file is closed.
   void abort(const std::string& error, const IntegratorStats& stats, double wall_time_s);
+  /// Flushes and marks the run stopped on request (status "interrupted", attribute `error` = reason); complete
+  /// stays 0. The file is closed.
+  void interrupt(const std::string& reason, const IntegratorStats& stats, double wall_time_s);
+  /// Stores the full state x at time t (group `state`: datasets x, names; attribute time), replacing the previous
+  /// one; written to disk at the next flush. `names` must have x.size() entries and stay the same during a run.
+  void set_state(double t, const Eigen::VectorXd& x, const std::vector<std::string>& names);
   /// Samples written or buffered so far.
   long samples() const noexcept;
   const std::filesystem::path& path() const noexcept { return path_; }
 
  private:
   struct Impl;
+  void write_state();
   std::filesystem::path path_;
   std::unique_ptr<Impl> impl_;  // null once finished or aborted
   long total_ = 0;
@@ -86,6 +99,7 @@ class RunWriter {
 struct RunData {
   RunMetadata meta;
   bool complete = false;
+  std::string status;                        ///< "complete", "interrupted", "failed" or "running" (killed / live)
   std::string error;                         ///< the failure message of an aborted run, else ""
   int version = 0;
   IntegratorStats stats;                     ///< zero unless complete or aborted
@@ -103,6 +117,16 @@ struct RunData {
 
 /// Reads a run file (complete or not). Throws pdma::InputError naming the file and what is wrong.
 RunData read_run(const std::filesystem::path& path);
+
+/// A full state vector with its time and state names.
+struct StateSnapshot {
+  double time = 0.0;                ///< s
+  Eigen::VectorXd x;
+  std::vector<std::string> names;
+};
+/// Reads the group `state` of an HDF5 file (a run file, or any file with state/x, state/names and the attribute
+/// state.time). Throws pdma::InputError naming the file and what is missing.
+StateSnapshot read_state(const std::filesystem::path& path);
 
 /// Writes the time series as CSV: time, then omega/V/P/Q/omega_nl/V_nl per DG, node voltages, rate, pinned per DG.
 void write_run_csv(const RunData& run, const std::filesystem::path& path);

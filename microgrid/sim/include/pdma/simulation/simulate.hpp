@@ -70,9 +70,7 @@ struct SimulateOptions {
   /// Integrator overrides (none: the scenario's solver block, then IntegratorSettings' defaults).
   std::optional<double> rtol, atol, max_step;
   std::optional<long> max_steps;
-  /// Per-state absolute tolerances are derived from atol and the size of each state class (see docs/simulation.md)
-  /// unless this is false (then atol for every state).
-  bool scaled_atol = true;
+  double flush_interval = 0.1;        ///< s of simulated time between flushes of the run file (> 0)
 
   SummarySettings summary;            ///< settling bands and decay-fit settings of the summary
 

@@ -7,6 +7,7 @@
 // (pre-event values at an event time); the run file is flushed after every segment.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -46,6 +47,15 @@ class Plant : public OdeSystem {
   virtual void outputs(double t, ConstVectorMap x, PlantOutputs& out) = 0;
 };
 
+/// How a run is driven: cooperative stop and flush cadence.
+struct RunControl {
+  /// When it becomes true the run stops after the current output step: the run file is flushed (full state
+  /// included) and marked "interrupted". May be null.
+  const std::atomic<bool>* stop = nullptr;
+  /// s of simulated time between two flushes inside a segment (every segment end flushes too); > 0.
+  double flush_interval = 0.1;
+};
+
 /// What a run did.
 struct SimulationResult {
   IntegratorStats stats;
@@ -53,16 +63,19 @@ struct SimulationResult {
   long samples = 0;
   double t_end = 0.0;        ///< s, the time reached
   int segments = 0;
+  bool interrupted = false;  ///< stopped through RunControl::stop before the end time
   std::vector<Decision> decisions;
 };
 
 /// Runs `scenario` on `plant` from state x0 at t = 0 up to `until` (<= scenario duration; <= 0: the duration),
 /// starting from the communication graph `comm0` (n_dg agents). The policy engine decides at t = 0 and at every
-/// communication change. Samples, graphs and decisions go to `writer`, which is finished on success; on a solver
-/// failure it is aborted (keeping everything up to the failure) and the SolverError is rethrown.
+/// communication change. Samples, graphs, decisions and (at every flush) the full state go to `writer`, which is
+/// finished on success; on a failure (SolverError or an exception from the plant or the decider) it is aborted,
+/// keeping everything up to the failure, and the exception is rethrown; on a stop request it is marked interrupted.
 SimulationResult run_simulation(Plant& plant, const Eigen::VectorXd& x0, const Scenario& scenario,
                                 const pinning::Graph& comm0, PolicyEngine& engine, RunWriter& writer,
-                                const IntegratorSettings& settings, double until = 0.0);
+                                const IntegratorSettings& settings, double until = 0.0,
+                                const RunControl& control = {});
 
 /// Integrator settings from a scenario's solver block (rtol, atol, max_step).
 IntegratorSettings integrator_settings(const SolverSpec& s);
