@@ -5,11 +5,14 @@
 // complement T_i depends on later pins only through +C on their diagonal, so each search node costs one rank-one
 // update. A non-positive pivot means the leading block is not positive definite, hence lambda_min(M_S) <= t for every
 // completion (Cauchy interlacing), and the subtree is cut; a Schur-diagonal look-ahead and a Rayleigh-quotient bound
-// cut more. For each cardinality k (from a Rayleigh lower bound upwards) the search runs with t = mu* (1 - 1e-12);
-// the first set reached is feasible and k* = k. The search then continues in the same order with t raised to
-// lambda_min(best) (1 + 1e-12): a later set replaces the incumbent only when it is better by more than the tie
-// tolerance, which is the tie rule (lexicographically smallest agent list) because sets of one size are visited in
-// lexicographic order (pin branch first).
+// cut more, and are evaluated on a child's diagonal before its rank-one update is paid for. For each cardinality k
+// (from a Rayleigh lower bound upwards) the search runs with t = mu* (1 - 1e-12); the first set reached is feasible
+// and k* = k. The search then continues in the same order with t a certified lower bound on the incumbent's
+// lambda_min (lambda (1 - 1e-14), certified by the very factorisation that refactors the path): a later leaf
+// replaces the incumbent only when it is better by more than the tie tolerance (1e-12 relative), decided at the leaf
+// from an inverse-iteration upper bound, which is the tie rule (lexicographically smallest agent list) because sets
+// of one size are visited in lexicographic order (pin branch first).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -27,13 +30,14 @@ namespace {
 
 class ExactSearch {
  public:
-  /// Loads a graph; storage is reused between calls (one search object per thread).
+  /// Loads a graph; storage is reused between calls (one search object per thread), so a warm solve allocates
+  /// nothing here.
   void reset(const Graph& g, const RateParams& p) {
     n_ = g.n_agents();
     nn_ = static_cast<std::size_t>(n_) * n_;
     c_ = p.pinning_gain;
     mu_feasible_ = detail::feasibility_shift(p);
-    for (auto* v : {&a_, &lf_, &w_, &wl_}) v->resize(nn_);
+    for (auto* v : {&a_, &lcol_, &w_, &wcol_}) v->resize(nn_);
     t_mats_.resize(nn_ * (n_ + 1));
     for (auto* v : {&d_, &x_, &y_, &wd_}) v->resize(n_);
     sum_.resize(n_ + 1);
@@ -42,11 +46,18 @@ class ExactSearch {
     comp_of_.assign(n_, -1);
     comp_last_.assign(n_, -1);
     comp_pins_.assign(n_, 0);
+    edges_.clear();
     nodes_ = eigen_solves_ = certificates_ = 0;
     best_lambda_ = 0.0;
-    for (int i = 0; i < n_; ++i)
-      for (int j = 0; j < n_; ++j)
-        a_[idx(i, j)] = i == j ? static_cast<double>(g.degree(i)) : (g.has_edge(i, j) ? -1.0 : 0.0);
+    std::fill(a_.begin(), a_.end(), 0.0);
+    for (int i = 0; i < n_; ++i) {
+      a_[idx(i, i)] = static_cast<double>(g.degree(i));
+      for (int j = i + 1; j < n_; ++j)
+        if (g.has_edge(i, j)) {
+          a_[idx(i, j)] = a_[idx(j, i)] = -1.0;
+          edges_.push_back({i, j});
+        }
+    }
     // Connected components (labels in order of each component's smallest agent).
     n_comp_ = 0;
     stack_.clear();
@@ -76,10 +87,10 @@ class ExactSearch {
   /// A lower bound on k*: the Rayleigh quotient of the indicator x of a component W gives
   /// lambda_min <= (x^T L x + C |S & W|) / |W| = C |S & W| / |W|, so W needs at least mu* |W| / C pins.
   int cardinality_lower_bound() const {
-    std::vector<int> size(n_comp_, 0);
-    for (int c : comp_of_) ++size[c];
     int k = 0;
-    for (int w : size) {
+    for (int c = 0; c < n_comp_; ++c) {
+      int w = 0;
+      for (int i = 0; i < n_; ++i) w += comp_of_[i] == c;
       // Smallest integer q >= 1 with C q / |W| >= mu_feasible, with a relative slack that can only weaken it.
       const double q = mu_feasible_ * w / c_ * (1.0 - 1e-9);
       k += std::max(1, static_cast<int>(std::ceil(q)));
@@ -94,12 +105,13 @@ class ExactSearch {
     cut_ = n_;
     std::fill(comp_pins_.begin(), comp_pins_.end(), 0);
     set_threshold(mu_feasible_);
-    dfs(0, 0);
+    if (root_viable(k)) dfs(0, 0);
     return found_;
   }
 
   PinSet best_set() const {
     PinSet s;
+    s.reserve(static_cast<std::size_t>(k_));
     for (int i = 0; i < n_; ++i)
       if (best_[i]) s.push_back(i);
     return s;
@@ -118,80 +130,141 @@ class ExactSearch {
   }
 
  private:
+  struct Link {
+    int u, v;
+  };
+
   std::size_t idx(int i, int j) const { return static_cast<std::size_t>(i) * n_ + j; }
   double* tmat(int depth) { return t_mats_.data() + static_cast<std::size_t>(depth) * nn_; }
 
-  // T_0 = L - t I (lower triangle). T_i is the Schur complement of M_S(t) after eliminating agents 0..i-1;
+  // T_0 = L - t I (upper triangle, row-major: row i holds column i of the symmetric matrix from the diagonal on). T_i is the Schur complement of M_S(t) after eliminating agents 0..i-1;
   // a pin on agent j >= i only adds C to T_i(j, j), so T_i does not depend on pins of agents >= i.
   void set_threshold(double t) {
     t_ = t;
     double* t0 = tmat(0);
-    for (int i = 0; i < n_; ++i)
-      for (int j = 0; j <= i; ++j) t0[idx(i, j)] = a_[idx(i, j)] - (i == j ? t : 0.0);
+    for (int i = 0; i < n_; ++i) {
+      const double* ai = &a_[idx(i, 0)];
+      double* ri = t0 + idx(i, 0);
+      ri[i] = ai[i] - t;
+      for (int j = i + 1; j < n_; ++j) ri[j] = ai[j];
+    }
     sum_[0] = -t * n_;  // the rows of L sum to zero
   }
 
-  // Eliminates agent i with pivot d > 0: T_{i+1} = T_i - T_i(:, i) T_i(i, :) / d (lower triangle of rows > i);
-  // keeps the LDL^T factor column of agent i.
-  void eliminate(int i, double d) {
-    const double* ti = tmat(i);
-    double* tn = tmat(i + 1);
+  // One right-looking LDL^T step on the upper triangle of a row-major matrix: eliminates row/column i of `src`
+  // with pivot d into rows > i of `dst` (dst may be src), and stores the unit factor column in col[i+1..n-1].
+  // Returns r = the sum of src(i, j) over j > i. Row i is contiguous, so the factor column is read in one sweep.
+  double eliminate_step(const double* src, double* dst, double* col, int i, double d) const {
     const double inv = 1.0 / d;
-    d_[i] = d;
-    for (int j = i + 1; j < n_; ++j) lf_[idx(j, i)] = ti[idx(j, i)] * inv;
-    double off = 0.0, diag = 0.0;
+    double r = 0.0;
     for (int j = i + 1; j < n_; ++j) {
-      const double f = ti[idx(j, i)];
-      const double* src = ti + idx(j, 0);
-      double* dst = tn + idx(j, 0);
-      const double* col = lf_.data();
-      for (int l = i + 1; l < j; ++l) {
-        dst[l] = src[l] - f * col[idx(l, i)];
-        off += dst[l];
-      }
-      dst[j] = src[j] - f * lf_[idx(j, i)];
-      diag += dst[j];
+      const double v = src[idx(i, j)];
+      col[j] = v * inv;
+      r += v;
     }
-    sum_[i + 1] = diag + 2.0 * off;
+    for (int j = i + 1; j < n_; ++j) {
+      const double f = src[idx(i, j)];
+      const double* s = src + idx(j, 0);
+      double* o = dst + idx(j, 0);
+      for (int l = j; l < n_; ++l) o[l] = s[l] - f * col[l];
+    }
+    return r;
   }
 
-  // lambda_min(M_S) at a leaf, where the LDL^T factor of M_S - t I (positive definite) is at hand. Two steps of
-  // inverse iteration with that factor, then Rayleigh-quotient iteration (unpivoted LDL^T of M_S - rho I). Every
-  // rho is the Rayleigh quotient of a vector, hence an upper bound on lambda_min; the result is accepted only when
-  // M_S - rho (1 - 1e-14) I is positive definite (a lower bound), else the eigen-solver decides.
-  double leaf_lambda() {
+  // Eliminates agent i with pivot d > 0 (T_i(i, i), plus C when pinned): T_{i+1} = T_i - T_i(:, i) T_i(i, :) / d
+  // on rows/columns > i, keeping the LDL^T factor column of agent i. The sum of T_{i+1}'s entries follows without a
+  // pass over them: sum(T_i restricted to > i) - r^2 / d with r the off-diagonal sum of column i.
+  void eliminate(int i, double d) {
+    const double* ti = tmat(i);
+    d_[i] = d;
+    const double r = eliminate_step(ti, tmat(i + 1), &lcol_[idx(i, 0)], i, d);
+    sum_[i + 1] = sum_[i] - ti[idx(i, i)] - 2.0 * r - r * r / d;
+  }
+
+  // Inverse iteration at a leaf, where the LDL^T factor of M_S - t I (positive definite, t < lambda_min) is at hand,
+  // from the all-ones vector (lambda_min's eigenvector is positive on a connected component). With
+  // y = (M_S - t I)^{-1} x, the Rayleigh quotient of y is t + x.y / y.y, an O(N) by-product of the solve (rounding
+  // ~1e-15 relative; the value returned in rho is recomputed exactly as a sum of squares, rayleigh()).
+  // Returns worse when the quotient falls clearly below `bar` (S cannot beat the incumbent), settled when it
+  // has converged (remaining decrease, extrapolated geometrically, below 1e-15 relative), else unsettled.
+  enum class Iter { worse, settled, unsettled };
+  Iter inverse_iteration(double bar, double& rho) {
     const double inv = 1.0 / std::sqrt(static_cast<double>(n_));
-    for (int i = 0; i < n_; ++i) x_[i] = inv;  // lambda_min's eigenvector is positive on a connected component
-    for (int it = 0; it < 2; ++it) {
-      solve_ldl(lf_.data(), d_.data(), x_.data(), y_.data());
-      normalise_into_x();
+    for (int i = 0; i < n_; ++i) x_[i] = inv;
+    double prev = 0.0, dprev = 0.0;
+    Iter state = Iter::unsettled;
+    for (int it = 0; it < 24; ++it) {
+      solve_ldl(lcol_.data(), d_.data(), x_.data(), y_.data());
+      double xy = 0.0, yy = 0.0;
+      for (int i = 0; i < n_; ++i) {
+        xy += x_[i] * y_[i];
+        yy += y_[i] * y_[i];
+      }
+      if (!(yy > 0.0) || !std::isfinite(yy)) break;
+      const double est = t_ + xy / yy;
+      const double norm = 1.0 / std::sqrt(yy);
+      for (int i = 0; i < n_; ++i) x_[i] = y_[i] * norm;
+      if (est <= bar * (1.0 - 1e-13)) return Iter::worse;
+      if (it > 0) {
+        const double d = prev - est;
+        if (d <= 1e-15 * est) {
+          state = Iter::settled;
+          break;
+        }
+        if (it > 1 && d < dprev) {
+          const double q = d / dprev;
+          if (d * q / (1.0 - q) <= 1e-15 * est) {
+            state = Iter::settled;
+            break;
+          }
+        }
+        dprev = d;
+      }
+      prev = est;
     }
-    double rho = rayleigh(x_.data());
+    rho = rayleigh(x_.data());
+    return state;
+  }
+
+  // Rayleigh-quotient iteration from x_ (unpivoted LDL^T of M_S - rho I in scratch storage): lowers the upper
+  // bound rho when inverse iteration converged slowly.
+  void polish(double& rho) {
     for (int it = 0; it < 8; ++it) {
       if (!factor_shifted(rho)) break;  // an exactly singular M_S - rho I: rho is an eigenvalue
-      solve_ldl(wl_.data(), wd_.data(), x_.data(), y_.data());
+      solve_ldl(wcol_.data(), wd_.data(), x_.data(), y_.data());
       if (!normalise_into_x()) break;
       const double next = rayleigh(x_.data());
       const bool settled = std::abs(next - rho) <= 1e-15 * std::abs(rho);
       rho = std::min(rho, next);
       if (settled) break;
     }
-    if (certify_above(rho * (1.0 - 1e-14))) return rho;
-    return lambda_of(s_);
   }
 
-  // y = (L D L^T)^{-1} x for a unit lower factor l (row-major, strict lower part) and pivots d.
-  void solve_ldl(const double* l, const double* d, const double* x, double* y) const {
+  // Refactors the current path under threshold t; returns the first agent whose pivot is not positive (N if
+  // none: then M_S - t I is positive definite, i.e. lambda_min(M_S) > t).
+  int refactor_path(double t) {
+    set_threshold(t);
     for (int i = 0; i < n_; ++i) {
-      const double* li = l + idx(i, 0);
-      double v = x[i];
-      for (int q = 0; q < i; ++q) v -= li[q] * y[q];
-      y[i] = v;
+      const double d = tmat(i)[idx(i, i)] + (s_[i] ? c_ : 0.0);
+      if (!(d > 0.0)) return i;
+      eliminate(i, d);
+    }
+    return n_;
+  }
+
+  // y = (L D L^T)^{-1} x for a unit lower factor stored by columns (col(q)[i] = L(i, q), i > q) and pivots d.
+  void solve_ldl(const double* lc, const double* d, const double* x, double* y) const {
+    for (int i = 0; i < n_; ++i) y[i] = x[i];
+    for (int q = 0; q < n_; ++q) {
+      const double* c = lc + idx(q, 0);
+      const double yq = y[q];
+      for (int i = q + 1; i < n_; ++i) y[i] -= c[i] * yq;
     }
     for (int i = 0; i < n_; ++i) y[i] /= d[i];
     for (int i = n_ - 1; i >= 0; --i) {
+      const double* c = lc + idx(i, 0);
       double v = y[i];
-      for (int q = i + 1; q < n_; ++q) v -= l[idx(q, i)] * y[q];
+      for (int q = i + 1; q < n_; ++q) v -= c[q] * y[q];
       y[i] = v;
     }
   }
@@ -206,64 +279,115 @@ class ExactSearch {
     return true;
   }
 
-  // x^T M_S x for a unit vector x.
+  // x^T M_S x for a unit vector x, as a sum of non-negative terms: sum over links (x_u - x_v)^2 + C sum_S x_i^2.
   double rayleigh(const double* x) const {
     double q = 0.0;
-    for (int i = 0; i < n_; ++i) {
-      double row = (a_[idx(i, i)] + (s_[i] ? c_ : 0.0)) * x[i];
-      for (int j = 0; j < n_; ++j)
-        if (j != i) row += a_[idx(i, j)] * x[j];
-      q += x[i] * row;
+    for (const Link& e : edges_) {
+      const double dx = x[e.u] - x[e.v];
+      q += dx * dx;
     }
-    return q;
+    double p = 0.0;
+    for (int i = 0; i < n_; ++i)
+      if (s_[i]) p += x[i] * x[i];
+    return q + c_ * p;
   }
 
-  // Unpivoted LDL^T of M_S - sigma I into wl_, wd_; false on a zero or non-finite pivot.
+  // Upper triangle of M_S - sigma I into the scratch matrix w_.
+  void load_shifted(double sigma) {
+    for (int i = 0; i < n_; ++i) {
+      const double* ai = &a_[idx(i, 0)];
+      double* wi = &w_[idx(i, 0)];
+      wi[i] = ai[i] + (s_[i] ? c_ : 0.0) - sigma;
+      for (int j = i + 1; j < n_; ++j) wi[j] = ai[j];
+    }
+  }
+
+  // Unpivoted LDL^T of M_S - sigma I into wcol_, wd_; false on a zero or non-finite pivot.
   bool factor_shifted(double sigma) {
-    for (int i = 0; i < n_; ++i)
-      for (int j = 0; j <= i; ++j) w_[idx(i, j)] = a_[idx(i, j)] + (i == j ? (s_[i] ? c_ : 0.0) - sigma : 0.0);
+    load_shifted(sigma);
     for (int i = 0; i < n_; ++i) {
       const double d = w_[idx(i, i)];
       if (d == 0.0 || !std::isfinite(d)) return false;
       wd_[i] = d;
-      const double invd = 1.0 / d;
-      for (int j = i + 1; j < n_; ++j) wl_[idx(j, i)] = w_[idx(j, i)] * invd;
-      for (int j = i + 1; j < n_; ++j) {
-        const double f = w_[idx(j, i)];
-        for (int l = i + 1; l <= j; ++l) w_[idx(j, l)] -= f * wl_[idx(l, i)];
-      }
+      eliminate_step(w_.data(), w_.data(), &wcol_[idx(i, 0)], i, d);
     }
     return true;
   }
 
-  // True when M_S - sigma I is positive definite (scratch storage; the search state is left intact).
-  bool certify_above(double sigma) {
-    ++certificates_;
-    for (int i = 0; i < n_; ++i)
-      for (int j = 0; j <= i; ++j) w_[idx(i, j)] = a_[idx(i, j)] + (i == j ? (s_[i] ? c_ : 0.0) - sigma : 0.0);
-    return detail::ldl_positive_definite(w_.data(), n_);
-  }
-
+  // A leaf: S is a k-set with lambda_min(M_S) > t. It replaces the incumbent only when better by more than the
+  // tie tolerance (sets are met in lexicographic order, so the earlier set wins ties). The threshold then becomes
+  // a certified lower bound on lambda_min(S): the search keeps every set that could beat it by more than the
+  // tolerance and decides near-ties here, at the leaves.
   void leaf() {
-    const double lam = leaf_lambda();
+    double rho = 0.0;
+    // Sets not better than the incumbent by more than the tolerance change nothing (rho >= lambda_min(S)).
+    const double bar = found_ ? best_lambda_ * (1.0 + detail::kRelTol) : 0.0;
+    const Iter state = inverse_iteration(bar, rho);
+    if (state == Iter::worse || (found_ && rho <= bar)) return;
+    if (state == Iter::unsettled) {
+      polish(rho);
+      if (found_ && rho <= bar) return;
+    }
+    const double t_old = t_;
+    // Certificate lambda_min(S) > rho (1 - 1e-14), written straight into the path as the new threshold.
+    ++certificates_;
+    int f = refactor_path(rho * (1.0 - 1e-14));
+    double lam = rho;
+    if (f < n_) {  // not certified: the eigen-solver decides
+      lam = lambda_of(s_);
+      if (found_ && lam <= best_lambda_ * (1.0 + detail::kRelTol)) {
+        f = refactor_path(t_old);  // S passed t_old: the old path comes back (f = N)
+        cut_ = std::min(f, n_ - 1);
+        return;
+      }
+      f = refactor_path(lam * (1.0 + detail::kRelTol));
+    }
     found_ = true;
     best_ = s_;
     best_lambda_ = lam;
-    // Raise the threshold: only sets better by more than the tie tolerance may replace this one. Refactor the
-    // current path under it; the first failing pivot is where the search resumes.
-    set_threshold(lam * (1.0 + detail::kRelTol));
-    int f = n_;
-    for (int i = 0; i < n_; ++i) {
-      const double d = tmat(i)[idx(i, i)] + (s_[i] ? c_ : 0.0);
-      if (!(d > 0.0)) {
-        f = i;
-        break;
-      }
-      eliminate(i, d);
-    }
     cut_ = std::min(f, n_ - 1);
   }
 
+  // Necessary conditions for the trailing block after eliminating agent i with pivot d to complete to a positive
+  // definite matrix with `need` more pins among agents > i, from T_{i+1}'s diagonal and entry sum alone (computed
+  // exactly as eliminate() would), so that a child that fails them costs O(N), not a rank-one update:
+  //  - look-ahead: Schur-complement diagonals only fall as agents are eliminated, so an agent j with
+  //    T_{i+1}(j, j) <= 0 can only be a positive pivot if pinned; more such agents than pins left, or one that a
+  //    pin cannot lift, ends the branch;
+  //  - Rayleigh quotient of T_{i+1} + C Psi at the all-ones vector: at most sum(T_{i+1}) + C * need, which must be
+  //    positive.
+  bool child_viable(int i, double d, int need) const {
+    if (i + 1 == n_) return true;  // the child is a leaf
+    const double* ti = t_mats_.data() + static_cast<std::size_t>(i) * nn_;
+    const double inv = 1.0 / d;
+    double r = 0.0;
+    int forced = 0;
+    for (int j = i + 1; j < n_; ++j) {
+      const double v = ti[idx(i, j)];
+      r += v;
+      const double djj = ti[idx(j, j)] - v * (v * inv);
+      if (djj <= 0.0) {
+        if (djj + c_ <= 0.0 || ++forced > need) return false;
+      }
+    }
+    return sum_[i] - ti[idx(i, i)] - 2.0 * r - r * r / d + c_ * need > 0.0;
+  }
+
+  // The same conditions for T_0 = L - t I with k pins to place.
+  bool root_viable(int k) const {
+    const double* t0 = t_mats_.data();
+    int forced = 0;
+    for (int j = 0; j < n_; ++j) {
+      const double djj = t0[idx(j, j)];
+      if (djj <= 0.0) {
+        if (djj + c_ <= 0.0 || ++forced > k) return false;
+      }
+    }
+    return sum_[0] + c_ * k > 0.0;
+  }
+
+  // Agents i.. with `used` pins so far; T_i is valid and passed child_viable / root_viable. Pin branch first, so
+  // k-sets are met in lexicographic order of their agent lists.
   void dfs(int i, int used) {
     ++nodes_;
     if (i == n_) {
@@ -273,25 +397,10 @@ class ExactSearch {
     const int need = k_ - used;
     const int remaining = n_ - i;
     const double* ti = tmat(i);
-    // Look-ahead: Schur-complement diagonals only fall as agents are eliminated, so an agent j >= i with
-    // T_i(j, j) <= 0 can only be a positive pivot if pinned; more such agents than pins left, or one that a pin
-    // cannot lift, ends this branch.
-    int forced = 0;
-    for (int j = i; j < n_; ++j) {
-      const double djj = ti[idx(j, j)];
-      if (djj <= 0.0) {
-        if (djj + c_ <= 0.0) return;
-        ++forced;
-      }
-    }
-    if (forced > need) return;
-    // Rayleigh quotient of T_i + C Psi at the all-ones vector of agents i..N-1: at most sum(T_i) + C * need,
-    // which must be positive for any completion to be positive definite.
-    if (sum_[i] + c_ * need <= 0.0) return;
     const int comp = comp_of_[i];
     // The last agent of a component without a pin must be pinned (a component without a pin has lambda = 0).
     const bool must_pin = comp_last_[comp] == i && comp_pins_[comp] == 0;
-    if (need > 0 && ti[idx(i, i)] + c_ > 0.0) {
+    if (need > 0 && ti[idx(i, i)] + c_ > 0.0 && child_viable(i, ti[idx(i, i)] + c_, need - 1)) {
       s_[i] = 1;
       ++comp_pins_[comp];
       eliminate(i, ti[idx(i, i)] + c_);
@@ -302,7 +411,7 @@ class ExactSearch {
       if (cut_ == i) cut_ = n_;
     }
     // ti(i, i) may have been refactored under a raised threshold inside the subtree.
-    if (need < remaining && !must_pin && ti[idx(i, i)] > 0.0) {
+    if (need < remaining && !must_pin && ti[idx(i, i)] > 0.0 && child_viable(i, ti[idx(i, i)], need)) {
       s_[i] = 0;
       eliminate(i, ti[idx(i, i)]);
       dfs(i + 1, used);
@@ -313,13 +422,14 @@ class ExactSearch {
   int n_ = 0;
   std::size_t nn_ = 0;
   double c_ = 0.0;
-  std::vector<double> a_;       // L, row-major
-  std::vector<double> t_mats_;  // T_0..T_N along the current path, each N x N (lower triangle used)
-  std::vector<double> lf_, d_;  // LDL^T factor of M_S(t) along the current path
-  std::vector<double> sum_;     // sum of all entries of T_i
+  std::vector<double> a_;        // L, row-major (both triangles)
+  std::vector<Link> edges_;      // links u < v (Rayleigh quotients as sums of squares)
+  std::vector<double> t_mats_;   // T_0..T_N along the current path, each N x N (upper triangle used)
+  std::vector<double> lcol_, d_; // LDL^T factor of M_S(t) along the current path: column i at lcol_[i N ..]
+  std::vector<double> sum_;      // sum of all entries of T_i
   std::vector<std::uint8_t> s_, best_;
   std::vector<int> comp_last_, comp_of_, comp_pins_;
-  std::vector<double> x_, y_, w_, wl_, wd_;
+  std::vector<double> x_, y_, w_, wcol_, wd_;
   std::vector<int> stack_;
   int n_comp_ = 0;
   int k_ = 0;
