@@ -25,6 +25,22 @@ nlohmann::json parse_json_text(std::string_view text, std::string_view source) {
     }
     throw InputError(std::string(source) + ": not valid JSON at line " + std::to_string(line) + ", column " +
                      std::to_string(col));
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number literal beyond the double range (e.g. 1e400): nlohmann throws out_of_range 406 without an offset,
+    // so the literal quoted in its message is located in the text. Refused: pdma reads finite numbers only.
+    const std::string what = e.what();
+    const auto q1 = what.find('\''), q2 = what.rfind('\'');
+    const std::string literal = (q1 != std::string::npos && q2 > q1) ? what.substr(q1 + 1, q2 - q1 - 1) : "";
+    std::string where;
+    if (const auto at = literal.empty() ? std::string_view::npos : text.find(literal); at != std::string_view::npos) {
+      std::size_t line = 1, col = 1;
+      for (std::size_t i = 0; i < at; ++i) {
+        if (text[i] == '\n') { ++line; col = 1; } else { ++col; }
+      }
+      where = " at line " + std::to_string(line) + ", column " + std::to_string(col);
+    }
+    throw InputError(std::string(source) + ": number " + (literal.empty() ? std::string("literal") : "'" + literal + "'") +
+                     where + " is out of the range of a double (expected a finite number)");
   }
 }
 
