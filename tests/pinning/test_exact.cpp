@@ -110,6 +110,34 @@ TEST(Exact, MatchesBruteForceOnRandomGraphsQuick) {
   }
 }
 
+TEST(Exact, TiesOnSymmetricGraphsMatchBruteForce) {
+  // Ring lattices (WS at p = 0), cycles, stars, complete bipartite graphs and disjoint copies: their symmetries make
+  // many k*-sets tie exactly, so the tie rule (decided at the search's leaves from inverse-iteration bounds) picks
+  // the set; the brute force applies the rule to all 2^N sets directly.
+  std::vector<std::pair<Graph, std::string>> cases;
+  for (int n : {5, 6, 8, 9, 12}) {
+    Rng rng(1);
+    cases.emplace_back(watts_strogatz(n, 4, 0.0, rng), "ring lattice k=4 N=" + std::to_string(n));
+    cases.emplace_back(test::cycle(n), "cycle N=" + std::to_string(n));
+    cases.emplace_back(test::star(n), "star N=" + std::to_string(n));
+  }
+  for (auto [a, b] : std::vector<std::pair<int, int>>{{2, 3}, {3, 3}, {3, 5}, {4, 6}}) {
+    Graph g(a + b);
+    for (int u = 0; u < a; ++u)
+      for (int v = 0; v < b; ++v) g.add_edge(u, a + v);
+    cases.emplace_back(g, "K" + std::to_string(a) + "," + std::to_string(b));
+  }
+  {
+    Graph g(12);  // three disjoint 4-cycles
+    for (int base : {0, 4, 8})
+      for (int u = 0; u < 4; ++u) g.add_edge(base + u, base + (u + 1) % 4);
+    cases.emplace_back(g, "3 x C4");
+  }
+  for (const auto& [g, what] : cases)
+    for (const RateParams& p : {RateParams(), RateParams(30.0, 2.0, 15.0)})
+      expect_same(ExactSolver(p).solve(g), brute_force_solve(g, p), what + " C=" + std::to_string(p.pinning_gain));
+}
+
 TEST(Exact, OptimumIsMonotoneUnderLinkFailures) {
   // Removing a link never raises lambda_min (L loses a PSD term): along a disruption sequence k* never falls,
   // and at equal k* the optimal lambda_min never rises.

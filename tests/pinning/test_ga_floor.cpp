@@ -1,5 +1,6 @@
-// Release-only statistical checks: the exact solver against brute force on 2,000 random graphs (N <= 12), and the
-// GA against the exact solver on 1,000 degraded N = 10 WS graphs (floors: 99% same cardinality, 98% same set).
+// Release-only statistical checks: the exact solver against brute force on 2,000 random graphs (N <= 12) and on 12
+// degraded WS graphs with N = 13..15, and the GA against the exact solver on 1,000 degraded N = 10 WS graphs
+// (floors: 99% same cardinality, 98% same set).
 #include <gtest/gtest.h>
 
 #include "pdma/pinning/solver.hpp"
@@ -24,6 +25,24 @@ TEST(ExactVsBruteForce, TwoThousandRandomGraphs) {
   // Every family is represented, and the infeasible branch is exercised.
   for (int f : families) EXPECT_GT(f, 500);
   EXPECT_GT(infeasible, 10);
+}
+
+TEST(ExactVsBruteForce, LargerDegradedWsGraphs) {
+  // N = 13..15 (the brute force's 2^N eigen-solves make this the costly end): degraded WS(N, 4, p) graphs.
+  for (std::uint64_t i = 0; i < 12; ++i) {
+    Rng rng(derive_seed(424242, {i}));
+    const int n = 13 + static_cast<int>(i % 3);
+    const Graph base = connected_watts_strogatz(n, 4, 0.1 + 0.4 * rng.uniform01(), rng);
+    const auto seq = disruption_sequence(base, rng, true);
+    const Graph& g = seq[rng.uniform_int(seq.size())];
+    const PinningResult e = ExactSolver().solve(g);
+    const PinningResult b = brute_force_solve(g, {});
+    const std::string what = "case " + std::to_string(i) + ": " + graph_to_json(g);
+    ASSERT_EQ(e.feasible, b.feasible) << what;
+    ASSERT_EQ(e.cardinality, b.cardinality) << what;
+    ASSERT_NEAR(e.lambda_min, b.lambda_min, 1e-10) << what;
+    ASSERT_EQ(e.pinning, b.pinning) << what;
+  }
 }
 
 TEST(GaVsExact, ThousandDegradedWsGraphs) {
