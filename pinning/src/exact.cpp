@@ -204,7 +204,7 @@ class ExactSearch {
       const double est = t_ + xy / yy;
       const double norm = 1.0 / std::sqrt(yy);
       for (int i = 0; i < n_; ++i) x_[i] = y_[i] * norm;
-      if (est <= bar * (1.0 - 1e-13)) return Iter::worse;
+      if (est <= bar * (1.0 - 1e-11)) return Iter::worse;  // margin: est carries the solve's rounding
       if (it > 0) {
         const double d = prev - est;
         if (d <= 1e-15 * est) {
