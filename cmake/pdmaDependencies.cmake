@@ -4,7 +4,7 @@ find_package(nlohmann_json 3.11 REQUIRED)              # nlohmann_json::nlohmann
 find_package(OpenMP REQUIRED COMPONENTS CXX)           # OpenMP::OpenMP_CXX
 find_package(CLI11 REQUIRED)                           # CLI11::CLI11
 find_package(HDF5 REQUIRED COMPONENTS C)               # hdf5::hdf5 (CMake >= 3.19)
-find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)  # SUNDIALS::cvode ...
+find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense sunmatrixsparse sunlinsolklu)  # SUNDIALS::cvode ... (KLU: the sparse solver of pdma::simulation)
 find_package(Threads REQUIRED)
 
 set(PDMA_HAVE_MPI OFF)

@@ -7,5 +7,6 @@ set_target_properties(pdma_simulation PROPERTIES EXPORT_NAME simulation OUTPUT_N
 target_include_directories(pdma_simulation PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(pdma_simulation
   PUBLIC Eigen3::Eigen pdma::pinning pdma::json pdma::microgrid pdma::infer
-  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense hdf5::hdf5
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
+          SUNDIALS::sunmatrixsparse SUNDIALS::sunlinsolklu hdf5::hdf5
           pdma_internal)

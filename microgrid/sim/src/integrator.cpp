@@ -15,7 +15,9 @@
 #include <sundials/sundials_context.hpp>
 #include <sundials/sundials_version.h>
 #include <sunlinsol/sunlinsol_dense.h>
+#include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_dense.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 
 namespace pdma::simulation {
 
@@ -63,6 +65,12 @@ struct Integrator::Impl {
   std::exception_ptr callback_error;  // an exception thrown by the system inside a callback
   IntegratorStats base;               // counters accumulated over previous segments (CVodeReInit resets CVODE's)
   IntegratorStats accumulated;        // base + the current segment's CVODE counters
+  // Sparse mode: the system's dense Jacobian is evaluated into `dense`, then stored in CSC form on the union of
+  // every non-zero pattern seen so far plus the diagonal (KLU's symbolic factorisation is redone when it grows).
+  bool sparse = false;
+  Eigen::MatrixXd dense;
+  std::vector<char> pattern;  // n * n, column-major: 1 = in the stored pattern
+  bool pattern_grew = false;
 
   ~Impl() {
     if (mem) CVodeFree(&mem);
@@ -86,8 +94,11 @@ struct Integrator::Impl {
     return 0;
   }
 
+  int jac_sparse(double t, N_Vector y, SUNMatrix J);
+
   static int jac(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix J, void* user, N_Vector, N_Vector, N_Vector) {
     auto* self = static_cast<Impl*>(user);
+    if (self->sparse) return self->jac_sparse(t, y, J);
     try {
       // SUNDIALS dense storage is column-major with leading dimension = rows, as Eigen's default.
       MatrixMap Jm(SUNDenseMatrix_Data(J), self->n, self->n);
@@ -100,6 +111,52 @@ struct Integrator::Impl {
     return 0;
   }
 };
+
+int Integrator::Impl::jac_sparse(double t, N_Vector y, SUNMatrix J) {
+  try {
+    const int nn = n;
+    dense.setZero();
+    MatrixMap Jm(dense.data(), nn, nn);
+    system->jacobian(t, ConstVectorMap(N_VGetArrayPointer(y), nn), Jm);
+    if (!Jm.allFinite()) return 1;
+    sunindextype nnz = 0;
+    bool grew = false;
+    for (int j = 0; j < nn; ++j)
+      for (int i = 0; i < nn; ++i) {
+        char& p = pattern[static_cast<std::size_t>(j) * nn + i];
+        if (!p && (dense(i, j) != 0.0 || i == j)) {
+          p = 1;
+          grew = true;
+        }
+        nnz += p;
+      }
+    if (SUNSparseMatrix_NNZ(J) < nnz && SUNSparseMatrix_Reallocate(J, nnz) != 0) return -1;
+    sunindextype* colptr = SUNSparseMatrix_IndexPointers(J);
+    sunindextype* rows = SUNSparseMatrix_IndexValues(J);
+    sunrealtype* data = SUNSparseMatrix_Data(J);
+    sunindextype k = 0;
+    for (int j = 0; j < nn; ++j) {
+      colptr[j] = k;
+      for (int i = 0; i < nn; ++i)
+        if (pattern[static_cast<std::size_t>(j) * nn + i]) {
+          rows[k] = i;
+          data[k] = dense(i, j);
+          ++k;
+        }
+    }
+    colptr[nn] = k;
+    if (grew) pattern_grew = true;
+    if (pattern_grew && LS) {
+      // New structure: KLU must analyse again before its next factorisation (the setup that follows this call).
+      if (SUNLinSol_KLUReInit(LS, A, nnz, SUNKLU_REINIT_PARTIAL) != 0) return -1;
+      pattern_grew = false;
+    }
+  } catch (...) {
+    callback_error = std::current_exception();
+    return -1;
+  }
+  return 0;
+}
 
 namespace {
 void check(int flag, const char* call) {
@@ -139,10 +196,22 @@ Integrator::Integrator(OdeSystem& system, const IntegratorSettings& settings)
 #endif
   check(CVodeInit(m.mem, &Impl::rhs, 0.0, m.y), "CVodeInit");
   check(CVodeSVtolerances(m.mem, settings_.rtol, m.abstol), "CVodeSVtolerances");
-  m.A = SUNDenseMatrix(n, n, m.ctx);
-  if (!m.A) throw std::runtime_error("CVODE: SUNDenseMatrix failed");
-  m.LS = SUNLinSol_Dense(m.y, m.A, m.ctx);
-  if (!m.LS) throw std::runtime_error("CVODE: SUNLinSol_Dense failed");
+  m.sparse = settings_.linear_solver == LinearSolverKind::sparse ||
+             (settings_.linear_solver == LinearSolverKind::automatic && n > kSparseThreshold);
+  if (m.sparse) {
+    m.dense = Eigen::MatrixXd::Zero(n, n);
+    m.pattern.assign(static_cast<std::size_t>(n) * n, 0);
+    for (int i = 0; i < n; ++i) m.pattern[static_cast<std::size_t>(i) * n + i] = 1;
+    m.A = SUNSparseMatrix(n, n, std::max<sunindextype>(4 * n, 1), CSC_MAT, m.ctx);
+    if (!m.A) throw std::runtime_error("CVODE: SUNSparseMatrix failed");
+    m.LS = SUNLinSol_KLU(m.y, m.A, m.ctx);
+    if (!m.LS) throw std::runtime_error("CVODE: SUNLinSol_KLU failed");
+  } else {
+    m.A = SUNDenseMatrix(n, n, m.ctx);
+    if (!m.A) throw std::runtime_error("CVODE: SUNDenseMatrix failed");
+    m.LS = SUNLinSol_Dense(m.y, m.A, m.ctx);
+    if (!m.LS) throw std::runtime_error("CVODE: SUNLinSol_Dense failed");
+  }
   check(CVodeSetLinearSolver(m.mem, m.LS, m.A), "CVodeSetLinearSolver");
   check(CVodeSetJacFn(m.mem, &Impl::jac), "CVodeSetJacFn");
   check(CVodeSetUserData(m.mem, &m), "CVodeSetUserData");
@@ -153,6 +222,8 @@ Integrator::Integrator(OdeSystem& system, const IntegratorSettings& settings)
 }
 
 Integrator::~Integrator() = default;
+
+bool Integrator::sparse() const noexcept { return impl_->sparse; }
 
 void Integrator::reinit(double t, const Eigen::Ref<const Eigen::VectorXd>& x, double t_stop) {
   Impl& m = *impl_;

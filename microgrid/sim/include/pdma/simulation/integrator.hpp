@@ -1,4 +1,5 @@
-// CVODE (SUNDIALS >= 6.4, BDF with Newton iteration, dense direct linear solver, the system's analytic Jacobian)
+// CVODE (SUNDIALS >= 6.4, BDF with Newton iteration, dense or sparse (KLU) direct linear solver, the system's
+// analytic Jacobian)
 // behind a small RAII class. One solver memory per Integrator, created once and re-initialised with CVodeReInit at
 // every segment boundary (a parameter change of the system); never re-created per step. Not thread-safe: one
 // Integrator per thread.
@@ -17,8 +18,18 @@
 
 namespace pdma::simulation {
 
+/// The Newton linear solver: dense LU (SUNDIALS dense) or sparse LU (KLU on the Jacobian's non-zero pattern).
+enum class LinearSolverKind {
+  automatic,  ///< sparse for systems of more than kSparseThreshold states, dense below
+  dense,
+  sparse,
+};
+/// Size from which `automatic` picks the sparse solver.
+inline constexpr int kSparseThreshold = 100;
+
 /// Solver settings; validate() throws std::invalid_argument naming the field.
 struct IntegratorSettings {
+  LinearSolverKind linear_solver = LinearSolverKind::automatic;
   double rtol = 1e-6;                ///< scalar relative tolerance
   double atol = 1e-8;                ///< absolute tolerance used for every state without an entry in atol_vector
   Eigen::VectorXd atol_vector;       ///< per-state absolute tolerances (empty: atol for all); same units as the states
@@ -94,6 +105,8 @@ class Integrator {
   void reset_stats();
   const IntegratorSettings& settings() const noexcept { return settings_; }
   OdeSystem& system() noexcept { return system_; }
+  /// Whether the sparse (KLU) linear solver is in use.
+  bool sparse() const noexcept;
   /// The state names of the system (cached at construction).
   const std::vector<std::string>& state_names() const noexcept { return names_; }
 
