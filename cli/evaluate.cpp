@@ -5,6 +5,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "pdma/infer/decide.hpp"
 #include "pdma/infer/model.hpp"
 #include "pdma/trainer/evaluate.hpp"
 
@@ -14,8 +15,8 @@ struct EvaluateArgs {
   std::string model, data;
   bool json = false;
   std::size_t max_samples = 0, latency_samples = 5000, solver_samples = 1000;
-  int search_budget = 0;
-  int rate_candidates = 0;
+  int search_budget = pdma::infer::DecideOptions{}.search_budget;
+  int rate_candidates = pdma::infer::DecideOptions{}.rate_candidates;
 };
 
 void run(const EvaluateArgs& a) {
@@ -44,10 +45,10 @@ const pdma::cli::Registration reg{"evaluate", [](CLI::App& app) {
   sub->add_option("--latency-samples", args->latency_samples, "Graphs timed one decision at a time (0 = no timing)");
   sub->add_option("--solver-samples", args->solver_samples, "Graphs the exact solver is timed on");
   sub->add_option("--search-budget", args->search_budget,
-                  "Certified decoding: extra Cholesky checks for the score-guided search (0 = off)")
+                  "Certified decoding: extra Cholesky checks for the score-guided cardinality search (0 = off)")
       ->check(CLI::Range(0, 1000000));
   sub->add_option("--rate-candidates", args->rate_candidates,
-                  "Certified decoding: other feasible sets of the same cardinality compared by lambda_min (0 = off)")
+                  "Certified decoding: other sets of the same cardinality tried for a larger lambda_min (0 = off)")
       ->check(CLI::Range(0, 1000000));
   sub->callback([args] { run(*args); });
 }};

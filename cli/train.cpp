@@ -9,7 +9,9 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "pdma/generator/generate.hpp"
 #include "pdma/infer/model.hpp"
+#include "pdma/pinning/error.hpp"
 #include "pdma/trainer/trainer.hpp"
 
 namespace {
@@ -20,7 +22,16 @@ struct TrainArgs {
   std::optional<std::uint64_t> seed;
   std::optional<std::size_t> max_samples;
   bool quiet = false;
+  bool resume = false;
+  bool force = false;
 };
+
+/// The checkpoint next to a model: models/NAME.json -> models/NAME.checkpoint.
+std::filesystem::path checkpoint_path(const std::filesystem::path& out) {
+  std::filesystem::path p = out;
+  p.replace_extension(".checkpoint");
+  return p;
+}
 
 void run(const TrainArgs& a) {
   using namespace pdma::trainer;
@@ -41,16 +52,38 @@ void run(const TrainArgs& a) {
                    e.epoch, config.epochs, e.learning_rate, e.train_loss, e.val_loss, e.val_exact, e.val_bit,
                    e.seconds, e.samples_per_s);
     };
-  const TrainResult r = train(data, config, progress);
   const std::filesystem::path out(a.out);
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
+  TrainControl control;
+  control.checkpoint = checkpoint_path(out);
+  control.resume = a.resume;
+  if (!a.resume && !a.force && std::filesystem::exists(control.checkpoint))
+    throw pdma::InputError(control.checkpoint.string() +
+                           ": a checkpoint of an interrupted run exists; pass --resume to continue it or --force to "
+                           "start over");
+  pdma::generator::StopOnSignals signals;
+  control.stop = signals.flag();
+  const TrainResult r = train(data, config, progress, control);
+  if (r.interrupted) {
+    std::cerr << "pdma: train: stopped by signal after epoch " << r.history.size()
+              << " (mid-epoch position kept); continue with --resume. Checkpoint: " << control.checkpoint.string()
+              << "\n";
+    std::cout << nlohmann::json{{"interrupted", true}, {"checkpoint", control.checkpoint.string()},
+                                {"epochs_done", r.history.size()}}
+                     .dump()
+              << "\n";
+    pdma::cli::set_exit_code(128 + (signals.signal() > 0 ? signals.signal() : 2));
+    return;
+  }
   pdma::infer::save_model(r.model, out);
   write_history_csv(r.history, history_path(out));
   (void)pdma::infer::load_model(out);  // the written file verifies itself (hash, test vectors)
+  std::filesystem::remove(control.checkpoint);  // the run is complete: nothing left to resume
   const nlohmann::json summary = {{"model", out.string()},
                                   {"history", history_path(out).string()},
                                   {"samples", data.size()},
                                   {"epochs_run", r.history.size()},
+                                  {"resumed", r.resumed},
                                   {"best_epoch", r.best_epoch},
                                   {"metrics", r.metrics},
                                   {"seconds", r.train_seconds},
@@ -71,6 +104,12 @@ const pdma::cli::Registration reg{"train", [](CLI::App& app) {
   sub->add_option_function<std::size_t>("--max-samples", [args](std::size_t m) { args->max_samples = m; },
                                         "Use only the first M samples (learning curves)");
   sub->add_flag("--quiet", args->quiet, "No per-epoch progress on stderr");
+  auto* resume = sub->add_flag("--resume", args->resume,
+                               "Continue an interrupted run from NAME.checkpoint (same data and config; the model "
+                               "file is byte-identical to an uninterrupted run's)");
+  auto* force = sub->add_flag("--force", args->force, "Start over even if NAME.checkpoint exists");
+  resume->excludes(force);
+  force->excludes(resume);
   sub->callback([args] { run(*args); });
 }};
 

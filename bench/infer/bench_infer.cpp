@@ -52,6 +52,7 @@ void BM_Forward(benchmark::State& state) {
 }
 BENCHMARK(BM_Forward);
 
+
 void decide_bench(benchmark::State& state, pdma::infer::DecideOptions o) {
   pdma::infer::Decider d(model(), o);
   const auto& g = graphs();
@@ -68,6 +69,15 @@ void decide_bench(benchmark::State& state, pdma::infer::DecideOptions o) {
 
 void BM_CertifiedDecision(benchmark::State& state) { decide_bench(state, {}); }
 BENCHMARK(BM_CertifiedDecision);
+
+/// Certified decision with the rate, search budget range(0), rate candidates range(1).
+void BM_CertifiedDecisionSettings(benchmark::State& state) {
+  pdma::infer::DecideOptions o;
+  o.search_budget = static_cast<int>(state.range(0));
+  o.rate_candidates = static_cast<int>(state.range(1));
+  decide_bench(state, o);
+}
+BENCHMARK(BM_CertifiedDecisionSettings)->Args({0, 0})->Args({0, 4})->Args({8, 4})->Args({16, 8})->Args({48, 12});
 
 void BM_CertifiedDecisionNoRate(benchmark::State& state) {
   pdma::infer::DecideOptions o;

@@ -4,6 +4,7 @@
 #include "pdma/infer/decide.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -19,17 +20,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-/// Binomial coefficient, saturating at `cap`.
-long long binomial_capped(int n, int k, long long cap) {
-  if (k < 0 || k > n) return 0;
-  long long r = 1;
-  for (int i = 1; i <= k; ++i) {
-    r = r * (n - k + i) / i;
-    if (r > cap) return cap + 1;
-  }
-  return r;
 }
 
 /// Positive-definiteness of A = L + C Psi - shift I by a right-looking LDL^T elimination without square roots;
@@ -78,7 +68,184 @@ int eigenvalues_below(const double* lap, int n, double shift, double* a) noexcep
   return negative;
 }
 
+/// LDL^T of A - shift I (A symmetric, row-major, lower triangle read) without pivoting into `f`: D on the
+/// diagonal, the unit lower factor below it. False at the first non-positive pivot (A - shift I not positive
+/// definite). NN > 0: N fixed at compile time.
+template <int NN>
+bool ldlt_factor(const double* a, int n_runtime, double shift, double* f) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < i; ++j) f[i * n + j] = a[i * n + j];
+    f[i * n + i] = a[i * n + i] - shift;
+  }
+  for (int i = 0; i < n; ++i) {
+    const double d = f[i * n + i];
+    if (!(d > 0.0)) return false;
+    const double inv = 1.0 / d;
+    for (int j = i + 1; j < n; ++j) {
+      const double m = f[j * n + i] * inv;
+      if (m == 0.0) continue;
+      for (int l = i + 1; l <= j; ++l) f[j * n + l] -= m * f[l * n + i];
+    }
+    for (int j = i + 1; j < n; ++j) f[j * n + i] *= inv;
+  }
+  return true;
+}
+
+/// Solves L D L^T x = b in place (factor from ldlt_factor).
+template <int NN>
+void ldlt_solve(const double* f, int n_runtime, double* x) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  for (int i = 1; i < n; ++i) {
+    double s = x[i];
+    for (int k = 0; k < i; ++k) s -= f[i * n + k] * x[k];
+    x[i] = s;
+  }
+  for (int i = 0; i < n; ++i) x[i] /= f[i * n + i];
+  for (int i = n - 2; i >= 0; --i) {
+    double s = x[i];
+    for (int k = i + 1; k < n; ++k) s -= f[k * n + i] * x[k];
+    x[i] = s;
+  }
+}
+
+/// lambda_min of A (symmetric positive definite above `lower`, i.e. A - lower I positive definite) by shifted
+/// inverse iteration with a rising shift: each step solves (A - sigma I) w = u, u <- w / |w|; the Rayleigh quotient
+/// rq (>= lambda_min) and the residual r = |A u - rq u| follow from the solve without a product with A (A u =
+/// sigma u + u_prev / |w|). [rq - r, rq + r] holds an eigenvalue, so the shift is raised to rq - 2 r whenever
+/// A - (rq - 2 r) I still factors (a certified lower bound), which makes the convergence superlinear. Stops at
+/// r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), returning rq; returns NaN when 60 steps do not get there.
+template <int NN>
+double inverse_iteration(const double* a, int n_runtime, double lower, double* fa, double* fb, double* u,
+                         double* w) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  double sigma = lower;
+  if (!ldlt_factor<NN>(a, n, sigma, fa)) return std::numeric_limits<double>::quiet_NaN();
+  // Start: a fixed vector with no special symmetry (a Laplacian's eigenvectors are often sign patterns).
+  double norm = 0.0;
+  for (int i = 0; i < n; ++i) {
+    u[i] = 1.0 + 0.618034 * static_cast<double>((i * 7) % 11) / 11.0;
+    norm += u[i] * u[i];
+  }
+  norm = 1.0 / std::sqrt(norm);
+  for (int i = 0; i < n; ++i) u[i] *= norm;
+  for (int it = 0; it < 60; ++it) {
+    for (int i = 0; i < n; ++i) w[i] = u[i];
+    ldlt_solve<NN>(fa, n, w);
+    double ww = 0.0;
+    for (int i = 0; i < n; ++i) ww += w[i] * w[i];
+    const double wn = std::sqrt(ww);
+    if (!(wn > 0.0) || !std::isfinite(wn)) return std::numeric_limits<double>::quiet_NaN();
+    const double inv = 1.0 / wn;
+    double c = 0.0;
+    for (int i = 0; i < n; ++i) {
+      w[i] *= inv;
+      c += w[i] * u[i];
+    }
+    // A w = sigma w + u / |w|: rq = sigma + (w . u) / |w|, r = |u - (w . u) w| / |w|.
+    double rr = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double e = u[i] - c * w[i];
+      rr += e * e;
+    }
+    const double rq = sigma + c * inv;
+    const double r = std::sqrt(rr) * inv;
+    for (int i = 0; i < n; ++i) u[i] = w[i];
+    if (r <= 1e-11 * std::max(1.0, std::abs(rq))) return rq;
+    const double trial = rq - 2.0 * r;
+    if (trial > sigma && ldlt_factor<NN>(a, n, trial, fb)) {
+      sigma = trial;
+      std::swap(fa, fb);
+    }
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace
+
+bool Decider::positive_definite_at(const std::uint8_t* mask, double shift) noexcept {
+  const double c = model_->decision().pinning_gain;
+  switch (n_) {
+    case 10: return positive_definite<10>(lap_.data(), mask, n_, c, shift, chol_.data());
+    default: return positive_definite<0>(lap_.data(), mask, n_, c, shift, chol_.data());
+  }
+}
+
+double Decider::lambda_min_from(const std::uint8_t* mask, double lower) {
+  const double c = model_->decision().pinning_gain;
+  for (int i = 0; i < n_; ++i) {
+    const double* row = lap_.data() + static_cast<std::size_t>(i) * n_;
+    double* dst = amat_.data() + static_cast<std::size_t>(i) * n_;
+    for (int j = 0; j < n_; ++j) dst[j] = row[j];
+    dst[i] += mask[i] ? c : 0.0;
+  }
+  const double lam =
+      n_ == 10 ? inverse_iteration<10>(amat_.data(), n_, lower, fac_a_.data(), fac_b_.data(), vec_u_.data(),
+                                       vec_w_.data())
+               : inverse_iteration<0>(amat_.data(), n_, lower, fac_a_.data(), fac_b_.data(), vec_u_.data(),
+                                      vec_w_.data());
+  if (std::isfinite(lam)) return lam;
+  return lambda_min(mask);  // no convergence (clustered spectrum): the full eigen-solve
+}
+
+void Decider::rank_mask(std::uint32_t ranks, std::uint8_t* mask) const noexcept {
+  for (int i = 0; i < n_; ++i) mask[i] = 0;
+  for (int r = 0; ranks != 0; ++r, ranks >>= 1)
+    if (ranks & 1u) mask[order_[r]] = 1;
+}
+
+void Decider::find_components() noexcept {
+  for (int i = 0; i < n_; ++i) comp_[i] = -1;
+  n_comp_ = 0;
+  for (int s = 0; s < n_; ++s) {
+    if (comp_[s] >= 0) continue;
+    int top = 0;
+    comp_stack_[top++] = s;
+    comp_[s] = n_comp_;
+    while (top > 0) {
+      const int v = comp_stack_[--top];
+      const double* row = lap_.data() + static_cast<std::size_t>(v) * n_;
+      for (int j = 0; j < n_; ++j)
+        if (row[j] != 0.0 && j != v && comp_[j] < 0) {
+          comp_[j] = n_comp_;
+          comp_stack_[top++] = j;
+        }
+    }
+    ++n_comp_;
+  }
+}
+
+bool Decider::hits_every_component(const std::uint8_t* mask) noexcept {
+  if (n_comp_ <= 1) {
+    for (int i = 0; i < n_; ++i)
+      if (mask[i]) return true;
+    return false;
+  }
+  for (int k = 0; k < n_comp_; ++k) comp_stack_[k] = 0;
+  int hit = 0;
+  for (int i = 0; i < n_; ++i)
+    if (mask[i] && !comp_stack_[comp_[i]]) {
+      comp_stack_[comp_[i]] = 1;
+      ++hit;
+    }
+  return hit == n_comp_;
+}
+
+bool Decider::drop_pass(std::uint8_t* mask, int& count) noexcept {
+  bool dropped = false;
+  for (int r = n_ - 1; r >= 0; --r) {
+    const int a = order_[r];
+    if (!mask[a] || count == 1) continue;
+    mask[a] = 0;
+    if (feasible(mask)) {
+      --count;
+      dropped = true;
+    } else {
+      mask[a] = 1;
+    }
+  }
+  return dropped;
+}
 
 bool Decider::feasible(const std::uint8_t* mask) noexcept {
   const double c = model_->decision().pinning_gain;
@@ -129,6 +296,28 @@ Decider::Decider(const Model& model, const DecideOptions& options, std::size_t m
   trial_.resize(n_);
   combo_.resize(n_);
   best_.resize(n_);
+  amat_.assign(static_cast<std::size_t>(n_) * n_, 0.0);
+  fac_a_.assign(amat_.size(), 0.0);
+  fac_b_.assign(amat_.size(), 0.0);
+  vec_u_.assign(n_, 0.0);
+  vec_w_.assign(n_, 0.0);
+  comp_.assign(n_, 0);
+  comp_stack_.assign(n_, 0);
+  // Candidate subsets of the top-ranked agents, per cardinality, by rank sum (ties: the smaller bit pattern).
+  search_ranks_ = std::min(n_, 12);
+  subsets_.assign(search_ranks_ + 1, {});
+  for (std::uint32_t m = 1; m < (1u << search_ranks_); ++m) subsets_[std::popcount(m)].push_back(m);
+  for (auto& list : subsets_) {
+    auto rank_sum = [](std::uint32_t m) {
+      int s = 0;
+      for (int r = 0; m != 0; ++r, m >>= 1) s += (m & 1u) ? r : 0;
+      return s;
+    };
+    std::stable_sort(list.begin(), list.end(), [&](std::uint32_t a, std::uint32_t b) {
+      const int ra = rank_sum(a), rb = rank_sum(b);
+      return ra != rb ? ra < rb : a < b;
+    });
+  }
   size_decision(decision_);
 }
 
@@ -214,81 +403,65 @@ void Decider::decode(const float* scores, Decision& out) {
     }
     if (!out.feasible) return;  // even all agents miss rho*: reported as infeasible, never as certified
   }
-  for (int r = n_ - 1; r >= 0; --r) {
-    const int a = order_[r];
-    if (!mask[a] || count == 1) continue;
-    mask[a] = 0;
-    if (feasible(mask)) {
-      --count;
-      out.repaired = true;
-    } else {
-      mask[a] = 1;
-    }
+  if (drop_pass(mask, count)) out.repaired = true;
+  if (options_.search_budget <= 0 && options_.rate_candidates <= 0) {
+    out.certified = true;
+    return;
   }
-  // Score-guided search: smaller sets from the top-m agents, best-scored subsets first (lexicographic in rank).
+  find_components();
+  // Cardinality search: one pin fewer than the add/drop result, then fewer still while a set is found (never below
+  // the Weyl lower bound); at each cardinality the subsets of the top-ranked agents by rank sum.
   long long budget = options_.search_budget;
-  const int lower = budget > 0 ? std::max(1, eigenvalues_below(lap_.data(), n_, shift_, chol_.data())) : 1;
-  for (int c = count - 1; c >= lower && budget > 0; --c) {
-    int m = c;
-    while (m < n_ && binomial_capped(m + 1, c, budget) <= budget) ++m;
-    if (binomial_capped(m, c, budget) > budget) break;
-    bool found = false;
-    for (int i = 0; i < c; ++i) combo_[i] = i;
-    while (budget > 0) {
-      for (int i = 0; i < n_; ++i) trial_[i] = 0;
-      for (int i = 0; i < c; ++i) trial_[order_[combo_[i]]] = 1;
-      --budget;
-      if (feasible(trial_.data())) {
-        found = true;
-        break;
+  if (budget > 0 && count > std::max(1, n_comp_)) {
+    const int lower = std::max({1, n_comp_, eigenvalues_below(lap_.data(), n_, shift_, chol_.data())});
+    for (int c = std::min(count - 1, search_ranks_); c >= lower && budget > 0; --c) {
+      bool found = false;
+      for (const std::uint32_t ranks : subsets_[c]) {
+        if (budget <= 0) break;
+        rank_mask(ranks, trial_.data());
+        if (!hits_every_component(trial_.data())) continue;
+        --budget;
+        if (feasible(trial_.data())) {
+          found = true;
+          break;
+        }
       }
-      int i = c - 1;  // next combination of ranks in [0, m)
-      while (i >= 0 && combo_[i] == m - c + i) --i;
-      if (i < 0) break;
-      ++combo_[i];
-      for (int k = i + 1; k < c; ++k) combo_[k] = combo_[k - 1] + 1;
+      if (!found) break;
+      for (int i = 0; i < n_; ++i) mask[i] = trial_[i];
+      count = c;
+      out.repaired = true;
     }
-    if (!found) break;
-    for (int i = 0; i < n_; ++i) mask[i] = trial_[i];
-    count = c;
-    out.repaired = true;
   }
+  // Rate search at the settled cardinality: a candidate wins when L + C Psi - lambda_best I is positive definite.
   if (options_.rate_candidates > 0 && count < n_) {
-    // Same cardinality, higher lambda_min: sets of `count` agents among the top m by score, best-scored first.
-    const long long cap = 8LL * options_.rate_candidates;
-    int m = count;
-    while (m < n_ && binomial_capped(m + 1, count, cap) <= cap) ++m;
-    lambda_ = lambda_min(mask);
+    lambda_ = lambda_min_from(mask, shift_);
     have_lambda_ = true;
     for (int i = 0; i < n_; ++i) best_[i] = mask[i];
-    int solves = 0;
-    long long checks = 0;
-    for (int i = 0; i < count; ++i) combo_[i] = i;
-    while (solves < options_.rate_candidates && checks < cap) {
-      for (int i = 0; i < n_; ++i) trial_[i] = 0;
-      for (int i = 0; i < count; ++i) trial_[order_[combo_[i]]] = 1;
-      bool same = true;
-      for (int i = 0; i < n_ && same; ++i) same = trial_[i] == mask[i];
-      if (!same) {
-        ++checks;
-        if (feasible(trial_.data())) {
-          ++solves;
-          const double lam = lambda_min(trial_.data());
-          if (lam > lambda_ * (1 + 1e-12)) {
+    bool changed = false;
+    if (count <= search_ranks_) {
+      int tested = 0;
+      for (const std::uint32_t ranks : subsets_[count]) {
+        if (tested >= options_.rate_candidates) break;
+        rank_mask(ranks, trial_.data());
+        bool same = true;
+        for (int i = 0; i < n_ && same; ++i) same = trial_[i] == mask[i];
+        if (same || !hits_every_component(trial_.data())) continue;
+        ++tested;
+        const double s = lambda_ + 1e-12 * std::max(1.0, lambda_);
+        if (positive_definite_at(trial_.data(), s)) {
+          const double lam = lambda_min_from(trial_.data(), s);
+          if (lam > lambda_) {
             lambda_ = lam;
             for (int i = 0; i < n_; ++i) best_[i] = trial_[i];
+            changed = true;
           }
         }
       }
-      int i = count - 1;
-      while (i >= 0 && combo_[i] == m - count + i) --i;
-      if (i < 0) break;
-      ++combo_[i];
-      for (int k = i + 1; k < count; ++k) combo_[k] = combo_[k - 1] + 1;
     }
-    for (int i = 0; i < n_; ++i) {
-      out.repaired = out.repaired || mask[i] != best_[i];
-      mask[i] = best_[i];
+    if (changed) {
+      for (int i = 0; i < n_; ++i) mask[i] = best_[i];
+      out.repaired = true;
+      if (drop_pass(mask, count)) have_lambda_ = false;  // a smaller set: lambda recomputed in finish()
     }
   }
   out.certified = true;
@@ -302,7 +475,9 @@ void Decider::finish(Decision& out) {
     out.rate = std::numeric_limits<double>::quiet_NaN();
     return;
   }
-  out.rate = model_->decision().control_gain * (have_lambda_ ? lambda_ : lambda_min(out.mask.data()));
+  double lam = lambda_;
+  if (!have_lambda_) lam = out.feasible ? lambda_min_from(out.mask.data(), shift_) : lambda_min(out.mask.data());
+  out.rate = model_->decision().control_gain * lam;
 }
 
 void Decider::decide(const pinning::Graph& g, Decision& out) {

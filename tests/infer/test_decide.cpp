@@ -11,6 +11,7 @@
 #include "pdma/pinning/error.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/rate.hpp"
+#include "pdma/pinning/solver.hpp"
 #include "pdma/pinning/topology.hpp"
 #include "test_util.hpp"
 
@@ -90,7 +91,10 @@ TEST(CertifiedDecoding, SearchNeverIncreasesTheCardinality) {
   const int n = 10;
   const Model model = test::random_model(n, {16}, 5);
   DecideOptions plain, search;
+  plain.search_budget = 0;
+  plain.rate_candidates = 0;
   search.search_budget = 64;
+  search.rate_candidates = 0;
   Decider a(model, plain), b(model, search);
   for (const auto& g : graph_zoo(n, 1500, 77)) {
     const Decision& da = a.decide(g);
@@ -105,17 +109,41 @@ TEST(CertifiedDecoding, RateSearchKeepsTheCardinalityAndNeverLowersTheRate) {
   const int n = 10;
   const Model model = test::random_model(n, {16}, 6);
   DecideOptions plain, rated;
+  plain.search_budget = 0;
+  plain.rate_candidates = 0;
+  rated.search_budget = 0;
   rated.rate_candidates = 8;
   Decider a(model, plain), b(model, rated);
   for (const auto& g : graph_zoo(n, 1500, 78)) {
     const Decision& da = a.decide(g);
     const Decision& db = b.decide(g);
     ASSERT_TRUE(db.feasible && db.certified);
-    EXPECT_EQ(db.pinning.size(), da.pinning.size());
-    EXPECT_GE(db.rate, da.rate * (1 - 1e-9));
+    // The rate search keeps the cardinality, except that a winning set may lose a pin in the final drop pass.
+    EXPECT_LE(db.pinning.size(), da.pinning.size());
+    if (db.pinning.size() == da.pinning.size()) EXPECT_GE(db.rate, da.rate * (1 - 1e-9));
     const double lam = pinning::lambda_min(g, db.pinning, 1.0);
     EXPECT_GE(lam, model.decision().mu_star() * (1 - 1e-9));
     EXPECT_NEAR(db.rate, model.decision().control_gain * lam, 1e-9 * model.decision().control_gain);
+  }
+}
+
+TEST(CertifiedDecoding, ExhaustiveBudgetsReachTheExactOptimum) {
+  // With budgets covering every subset (N = 10: all ranks are searched), the cardinality search from the Weyl
+  // bound upwards and the rate search must reproduce the exact solver's optimum of (34): the same cardinality and
+  // the same rate, whatever the (untrained) network's scores.
+  const int n = 10;
+  const Model model = test::random_model(n, {16}, 9);
+  DecideOptions o;
+  o.search_budget = 1 << 12;
+  o.rate_candidates = 1 << 12;
+  Decider dec(model, o);
+  const pinning::ExactSolver exact(model.decision());
+  for (const auto& g : graph_zoo(n, 400, 79)) {
+    const Decision& d = dec.decide(g);
+    const auto r = exact.solve(g);
+    ASSERT_TRUE(d.certified);
+    EXPECT_EQ(static_cast<int>(d.pinning.size()), r.cardinality) << pinning::graph_to_json(g);
+    EXPECT_NEAR(d.rate, r.rate, 1e-9 * r.rate) << pinning::graph_to_json(g);
   }
 }
 

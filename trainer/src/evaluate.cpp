@@ -178,7 +178,19 @@ EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in
       batch.decide_batch(data_in.laplacian.data(), T, out);
       rep.batch_decisions_per_s = T / std::chrono::duration<double>(Clock::now() - t0).count();
     }
-    const std::size_t E = std::min(options.solver_samples, T);
+    const std::size_t G = data_in.labeler == "ga" ? std::min(options.ga_samples, T) : 0;
+    if (G > 0) {
+      const pinning::GaSolver ga(model.decision(), pinning::GaSettings{});
+      std::vector<double> t(G);
+      for (std::size_t s = 0; s < G; ++s) {
+        const auto t0 = Clock::now();
+        const auto r = ga.solve(graphs[s], s);
+        t[s] = std::chrono::duration<double>(Clock::now() - t0).count();
+        if (r.cardinality < 0) throw std::logic_error("unreachable");
+      }
+      rep.ga_solver = percentiles(std::move(t));
+    }
+    const std::size_t E = n <= 20 ? std::min(options.solver_samples, T) : 0;
     if (E > 0) {
       const pinning::ExactSolver solver(model.decision());
       std::vector<double> t(E);
@@ -204,7 +216,8 @@ nlohmann::json to_json(const EvaluationReport& r) {
                        {"certified_decision", latency_json(r.certified_decision)},
                        {"certified_decision_no_rate", latency_json(r.certified_decision_no_rate)},
                        {"raw_decision", latency_json(r.raw_decision)},
-                       {"exact_solver", latency_json(r.exact_solver)}}},
+                       {"exact_solver", latency_json(r.exact_solver)},
+                       {"ga_solver", latency_json(r.ga_solver)}}},
           {"batch_decisions_per_s", r.batch_decisions_per_s}};
 }
 
@@ -265,10 +278,16 @@ std::string to_text(const EvaluationReport& r) {
     lat("certified decision", r.certified_decision);
     lat("certified decision, no rate", r.certified_decision_no_rate);
     lat("raw decision", r.raw_decision);
-    lat("exact solver", r.exact_solver);
+    if (r.exact_solver.samples) lat("exact solver", r.exact_solver);
+    if (r.ga_solver.samples) lat("GA (labeller)", r.ga_solver);
     std::snprintf(line, sizeof line, "  batch throughput (certified)     %.0f decisions/s\n", r.batch_decisions_per_s);
     o << line;
-    if (r.certified_decision.p50 > 0) {
+    if (r.certified_decision.p50 > 0 && r.ga_solver.samples) {
+      std::snprintf(line, sizeof line, "  GA / certified decision (p50): %.0fx\n",
+                    r.ga_solver.p50 / r.certified_decision.p50);
+      o << line;
+    }
+    if (r.certified_decision.p50 > 0 && r.exact_solver.samples) {
       std::snprintf(line, sizeof line, "  exact solver / certified decision (p50): %.0fx\n",
                     r.exact_solver.p50 / r.certified_decision.p50);
       o << line;

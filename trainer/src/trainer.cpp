@@ -5,12 +5,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <unordered_map>
+
+#include <unistd.h>
 
 #include <omp.h>
 
@@ -365,7 +368,174 @@ nlohmann::json metrics_json(const Metrics& m) {
 
 }  // namespace
 
+namespace {
+
+// ---------------------------------------------------------------------------------------------------------------
+// Checkpoints: "PDMACKPT", format version, fingerprint, then the state in a fixed order (native endianness: a
+// checkpoint is for resuming on the machine that wrote it, not an exchange format).
+
+constexpr char kCheckpointMagic[8] = {'P', 'D', 'M', 'A', 'C', 'K', 'P', 'T'};
+constexpr std::uint32_t kCheckpointVersion = 1;
+
+struct TrainState {
+  int epoch = 1;                  // the epoch to run (or to continue)
+  std::uint64_t start = 0;        // first sample position of `order` still to train in `epoch` (0 = shuffle first)
+  double epoch_loss = 0;
+  std::uint64_t batches = 0;
+  bool finished = false;          // the loop ended (last epoch or early stop): only the final steps remain
+  double best_score = std::numeric_limits<double>::infinity();
+  int since_best = 0;
+  int best_epoch = 0;
+  double train_seconds = 0;
+  std::uint64_t trained_samples = 0;
+};
+
+class Writer {
+ public:
+  explicit Writer(std::ostream& o) : o_(o) {}
+  template <class T>
+  void pod(const T& v) { o_.write(reinterpret_cast<const char*>(&v), sizeof v); }
+  template <class T>
+  void array(const T* p, std::size_t n) {
+    pod(static_cast<std::uint64_t>(n));
+    o_.write(reinterpret_cast<const char*>(p), static_cast<std::streamsize>(n * sizeof(T)));
+  }
+  void str(const std::string& s) { array(s.data(), s.size()); }
+ private:
+  std::ostream& o_;
+};
+
+class Reader {
+ public:
+  Reader(std::istream& i, std::string source) : i_(i), source_(std::move(source)) {}
+  template <class T>
+  T pod() {
+    T v{};
+    i_.read(reinterpret_cast<char*>(&v), sizeof v);
+    if (!i_) fail("truncated");
+    return v;
+  }
+  template <class T>
+  void array(T* p, std::size_t expected) {
+    const auto n = pod<std::uint64_t>();
+    if (n != expected) fail("an array has " + std::to_string(n) + " values, expected " + std::to_string(expected));
+    i_.read(reinterpret_cast<char*>(p), static_cast<std::streamsize>(n * sizeof(T)));
+    if (!i_) fail("truncated");
+  }
+  std::string str() {
+    const auto n = pod<std::uint64_t>();
+    if (n > (1u << 20)) fail("a string of " + std::to_string(n) + " bytes");
+    std::string s(n, '\0');
+    i_.read(s.data(), static_cast<std::streamsize>(n));
+    if (!i_) fail("truncated");
+    return s;
+  }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw InputError(source_ + ": checkpoint: " + what + " (delete it or run without --resume to start over)");
+  }
+ private:
+  std::istream& i_;
+  std::string source_;
+};
+
+/// What a checkpoint must match to be resumed: the config (threads excluded: they change the bytes only through
+/// the block summation, which does not depend on them) and the dataset.
+std::string run_fingerprint(const TrainingData& data, const TrainerConfig& config) {
+  nlohmann::json c = config.to_json();
+  c.erase("threads");
+  const nlohmann::json f = {{"config", c}, {"dataset", data.hash}, {"samples", data.size()}, {"n", data.n_agents}};
+  return infer::sha256_hex(f.dump());
+}
+
+template <class M>
+void write_matrices(Writer& w, const std::vector<M>& ms) {
+  w.pod(static_cast<std::uint64_t>(ms.size()));
+  for (const auto& m : ms) w.array(m.data(), static_cast<std::size_t>(m.size()));
+}
+template <class M>
+void read_matrices(Reader& r, std::vector<M>& ms) {
+  if (r.pod<std::uint64_t>() != ms.size()) r.fail("the layer count differs");
+  for (auto& m : ms) r.array(m.data(), static_cast<std::size_t>(m.size()));
+}
+
+void save_checkpoint(const std::filesystem::path& path, const std::string& fingerprint, const TrainState& st,
+                     const Mlp<float>& net, const Adam<float>& adam, const Mlp<float>& best,
+                     const std::vector<EpochLog>& history, const std::vector<std::uint32_t>& order) {
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
+    if (!o) throw std::runtime_error(tmp.string() + ": cannot write the checkpoint");
+    Writer w(o);
+    o.write(kCheckpointMagic, sizeof kCheckpointMagic);
+    w.pod(kCheckpointVersion);
+    w.str(fingerprint);
+    w.pod(st);
+    write_matrices(w, net.W);
+    write_matrices(w, net.b);
+    write_matrices(w, adam.mW);
+    write_matrices(w, adam.vW);
+    write_matrices(w, adam.mb);
+    write_matrices(w, adam.vb);
+    w.pod(adam.step);
+    write_matrices(w, best.W);
+    write_matrices(w, best.b);
+    w.array(history.data(), history.size());
+    w.array(order.data(), order.size());
+    o.flush();
+    if (!o) throw std::runtime_error(tmp.string() + ": write failed");
+  }
+  {
+    // fsync the data before the rename so a crash leaves either the old or the new checkpoint.
+    std::FILE* f = std::fopen(tmp.c_str(), "rb+");
+    if (f) {
+      ::fsync(::fileno(f));
+      std::fclose(f);
+    }
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+void load_checkpoint(const std::filesystem::path& path, const std::string& fingerprint, TrainState& st,
+                     Mlp<float>& net, Adam<float>& adam, Mlp<float>& best, std::vector<EpochLog>& history,
+                     std::vector<std::uint32_t>& order) {
+  std::ifstream i(path, std::ios::binary);
+  if (!i) throw InputError(path.string() + ": no checkpoint to resume from (run without --resume)");
+  Reader r(i, path.string());
+  char magic[sizeof kCheckpointMagic];
+  i.read(magic, sizeof magic);
+  if (!i || !std::equal(magic, magic + sizeof magic, kCheckpointMagic)) r.fail("not a pdma trainer checkpoint");
+  const auto version = r.pod<std::uint32_t>();
+  if (version != kCheckpointVersion) r.fail("format version " + std::to_string(version) + ", expected 1");
+  if (r.str() != fingerprint) r.fail("written for another config or dataset");
+  st = r.pod<TrainState>();
+  read_matrices(r, net.W);
+  read_matrices(r, net.b);
+  read_matrices(r, adam.mW);
+  read_matrices(r, adam.vW);
+  read_matrices(r, adam.mb);
+  read_matrices(r, adam.vb);
+  adam.step = r.pod<long long>();
+  best = net;
+  read_matrices(r, best.W);
+  read_matrices(r, best.b);
+  const auto h = r.pod<std::uint64_t>();
+  if (h > 1000000) r.fail("history of " + std::to_string(h) + " epochs");
+  history.resize(h);
+  i.read(reinterpret_cast<char*>(history.data()), static_cast<std::streamsize>(h * sizeof(EpochLog)));
+  if (!i) r.fail("truncated");
+  r.array(order.data(), order.size());
+  if (i.peek() != std::char_traits<char>::eof()) r.fail("trailing bytes");
+  if (st.epoch < 1 || st.start > order.size()) r.fail("inconsistent position");
+}
+
+}  // namespace
+
 TrainResult train(const TrainingData& data_in, const TrainerConfig& config, const ProgressFn& progress) {
+  return train(data_in, config, progress, TrainControl{});
+}
+
+TrainResult train(const TrainingData& data_in, const TrainerConfig& config, const ProgressFn& progress,
+                  const TrainControl& control) {
   config.validate();
   data_in.check();
   const TrainingData* data_ptr = &data_in;
@@ -415,8 +585,6 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
   Mlp<float> net(d, config.hidden, n, config.activation, config.seed);
   Adam<float> adam(net);
   Mlp<float> best = net;
-  double best_score = std::numeric_limits<double>::infinity();
-  int since_best = 0;
   // Each batch is cut into fixed blocks of kBlock columns whose gradients are summed in block order: the result
   // does not depend on the thread count.
   constexpr std::size_t kBlock = 64;
@@ -426,10 +594,25 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
   std::vector<Matrix<float>> Xs(max_blocks), Ys(max_blocks);
   std::vector<double> loss_part(max_blocks);
   std::vector<std::uint32_t> order = split.train;
-  double train_seconds = 0;
-  std::size_t trained_samples = 0;
+  TrainState st;
+  const std::string fingerprint = control.checkpoint.empty() ? std::string() : run_fingerprint(data, config);
+  if (control.resume) {
+    if (control.checkpoint.empty()) throw std::invalid_argument("TrainControl.resume needs a checkpoint path");
+    load_checkpoint(control.checkpoint, fingerprint, st, net, adam, best, result.history, order);
+    result.best_epoch = st.best_epoch;
+    result.resumed = true;
+  }
+  auto checkpoint = [&] {
+    if (control.checkpoint.empty()) return;
+    st.best_epoch = result.best_epoch;
+    save_checkpoint(control.checkpoint, fingerprint, st, net, adam, best, result.history, order);
+  };
+  long long batches_this_run = 0;
+  auto stop_requested = [&] {
+    return (control.stop && control.stop->load()) || (control.stop_after && control.stop_after(batches_this_run));
+  };
 
-  for (int epoch = 1; epoch <= config.epochs; ++epoch) {
+  for (int epoch = st.epoch; !st.finished && epoch <= config.epochs; ++epoch) {
     const auto t0 = Clock::now();
     double lr = config.learning_rate;
     if (config.schedule == Schedule::cosine) {
@@ -438,11 +621,14 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
     } else if (config.schedule == Schedule::step) {
       lr *= std::pow(config.step_gamma, (epoch - 1) / config.step_every);
     }
-    pinning::Rng rng(pinning::derive_seed(config.seed, {0xe90c4ull, static_cast<std::uint64_t>(epoch)}));
-    for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.uniform_int(i)]);
-    double epoch_loss = 0;
-    std::size_t batches = 0;
-    for (std::size_t start = 0; start < order.size(); start += B) {
+    if (st.start == 0) {
+      pinning::Rng rng(pinning::derive_seed(config.seed, {0xe90c4ull, static_cast<std::uint64_t>(epoch)}));
+      for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.uniform_int(i)]);
+      st.epoch_loss = 0;
+      st.batches = 0;
+    }
+    const std::size_t first = st.start;
+    for (std::size_t start = first; start < order.size(); start += B) {
       const std::size_t b = std::min(B, order.size() - start);
       const float scale = 1.0f / static_cast<float>(b * n);
       const int blocks = static_cast<int>((b + kBlock - 1) / kBlock);
@@ -461,35 +647,55 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
         }
       double batch_loss = 0;
       for (int t = 0; t < blocks; ++t) batch_loss += loss_part[t];
-      epoch_loss += batch_loss;
-      ++batches;
+      st.epoch_loss += batch_loss;
+      ++st.batches;
       adam.update(net, ws[0].dW, ws[0].db, static_cast<float>(lr), static_cast<float>(config.weight_decay));
+      ++batches_this_run;
+      if (start + b < order.size() && stop_requested()) {
+        st.start = start + b;
+        st.train_seconds += since(t0);
+        st.trained_samples += start + b - first;
+        st.epoch = epoch;
+        checkpoint();
+        result.interrupted = true;
+        return result;
+      }
     }
     const double train_s = since(t0);
-    train_seconds += train_s;
-    trained_samples += order.size();
+    st.train_seconds += train_s;
+    st.trained_samples += order.size() - first;
+    st.start = 0;
     const Metrics val = evaluate_split(net, data, targets, split.validation, mean, inv_std, config.threshold, threads);
     EpochLog log;
     log.epoch = epoch;
     log.learning_rate = lr;
-    log.train_loss = epoch_loss / std::max<std::size_t>(1, batches);
+    log.train_loss = st.epoch_loss / std::max<std::uint64_t>(1, st.batches);
     log.val_loss = val.loss;
     log.val_exact = val.exact;
     log.val_bit = val.bit;
     log.seconds = since(t0);
-    log.samples_per_s = order.size() / std::max(train_s, 1e-9);
+    log.samples_per_s = (order.size() - first) / std::max(train_s, 1e-9);
     result.history.push_back(log);
     if (progress) progress(log);
     const double score = config.stop_metric == StopMetric::val_loss ? val.loss : -val.exact;
-    if (score < best_score) {
-      best_score = score;
+    if (score < st.best_score) {
+      st.best_score = score;
       best = net;
       result.best_epoch = epoch;
-      since_best = 0;
-    } else if (config.patience > 0 && ++since_best >= config.patience) {
-      break;
+      st.since_best = 0;
+    } else if (config.patience > 0 && ++st.since_best >= config.patience) {
+      st.finished = true;
+    }
+    if (epoch == config.epochs) st.finished = true;
+    st.epoch = epoch + 1;
+    checkpoint();
+    if (!st.finished && stop_requested()) {
+      result.interrupted = true;
+      return result;
     }
   }
+  const double train_seconds = st.train_seconds;
+  const std::uint64_t trained_samples = st.trained_samples;
   net = best;
 
   const Metrics val = evaluate_split(net, data, targets, split.validation, mean, inv_std, config.threshold, threads);

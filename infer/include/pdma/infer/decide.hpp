@@ -30,13 +30,17 @@ struct DecideOptions {
   float threshold = -1.0f;
   /// Also compute the rate Gc * lambda_min of the decided set (a symmetric eigen-solve, the costliest step).
   bool compute_rate = true;
-  /// Score-guided search after the add/drop pass: the most extra Cholesky checks spent on trying smaller sets built
-  /// from the top-scored agents (0 disables it).
-  int search_budget = 0;
-  /// Rate search after the cardinality is settled: up to this many other feasible sets of the same cardinality,
-  /// built from the top-scored agents, are compared by lambda_min (one eigen-solve each) and the fastest is kept
-  /// (0 disables it). Raises the rate towards the optimum of (34) at a latency cost.
-  int rate_candidates = 0;
+  /// Score-guided cardinality search after the add/drop pass: the most extra Cholesky checks spent on sets smaller
+  /// than the add/drop result, one pin fewer first, then fewer while sets are found (never below the Weyl bound:
+  /// the number of Laplacian eigenvalues below mu*); at each cardinality the subsets of the top-scored agents in
+  /// order of rank sum (0 disables it). The default meets the certified targets of issue 4 on the n10 test set
+  /// (cardinality-optimal >= 99%, rate ratio >= 0.99); 0 and 0 give the fastest decision (docs/performance.md).
+  int search_budget = 128;
+  /// Rate search once the cardinality is settled: up to this many other sets of that cardinality, built from the
+  /// top-scored agents in order of rank sum, are tested for a larger lambda_min (a Cholesky test of
+  /// L + C Psi - lambda_best I each; an eigen-solve only when one wins); the fastest is kept (0 disables it).
+  /// Raises the rate towards the optimum of (34).
+  int rate_candidates = 12;
 };
 
 /// One decision. Vectors are sized at construction of the Decider; decide() only overwrites them.
@@ -81,7 +85,13 @@ class Decider {
   void finish(Decision& out);
   void size_decision(Decision& d) const;
   bool feasible(const std::uint8_t* mask) noexcept;
+  bool positive_definite_at(const std::uint8_t* mask, double shift) noexcept;
   double lambda_min(const std::uint8_t* mask);
+  double lambda_min_from(const std::uint8_t* mask, double lower);
+  bool drop_pass(std::uint8_t* mask, int& count) noexcept;
+  void rank_mask(std::uint32_t ranks, std::uint8_t* mask) const noexcept;
+  bool hits_every_component(const std::uint8_t* mask) noexcept;
+  void find_components() noexcept;
 
   const Model* model_;
   DecideOptions options_;
@@ -93,7 +103,7 @@ class Decider {
   std::vector<double> lap_, chol_;   // the Laplacian (row-major) and the LDL^T workspace
   double shift_ = 0.0;
   Eigen::MatrixXd laplacian_;
-  pinning::RateEvaluator evaluator_; // lambda_min (eigen-solve) for the rate
+  pinning::RateEvaluator evaluator_; // lambda_min by a full eigen-solve: the fallback of lambda_min_from()
   bool evaluator_loaded_ = false;
   std::vector<int> order_;           // agents by descending score
   std::vector<std::uint8_t> trial_;
@@ -101,6 +111,15 @@ class Decider {
   std::vector<std::uint8_t> best_;
   double lambda_ = 0.0;   // lambda_min of the decided set when the rate search computed it
   bool have_lambda_ = false;
+  // Inverse iteration (lambda_min_from): the matrix L + C Psi, two LDL^T factors, two vectors.
+  std::vector<double> amat_, fac_a_, fac_b_, vec_u_, vec_w_;
+  // Subsets of the top `search_ranks_` ranks as bit masks of ranks, per cardinality, by rank sum (then
+  // lexicographic): subsets_[c] for c = 0..search_ranks_. Built in the constructor.
+  int search_ranks_ = 0;
+  std::vector<std::vector<std::uint32_t>> subsets_;
+  // Connected components of the current graph (labels, and the agents of each) for pruning the searches.
+  std::vector<int> comp_, comp_stack_, comp_first_, comp_next_;
+  int n_comp_ = 0;
   Decision decision_;
 };
 

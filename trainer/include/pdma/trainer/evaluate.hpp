@@ -21,6 +21,7 @@ struct EvaluateOptions {
   std::size_t max_samples = 0;      ///< 0 = all
   std::size_t latency_samples = 5000;  ///< graphs timed one decision at a time (0 = no timing)
   std::size_t solver_samples = 1000;   ///< graphs the exact solver is timed on (0 = none)
+  std::size_t ga_samples = 20;         ///< graphs the GA is timed on for GA-labelled datasets (0 = none)
   std::size_t batch = 256;          ///< batch size of the throughput measurement
 };
 
@@ -57,7 +58,10 @@ struct EvaluationReport {
   Latency certified_decision_no_rate; ///< the same without the eigen-solve for the rate
   Latency raw_decision;               ///< forward + threshold + one Cholesky check + rate
   double batch_decisions_per_s = 0;   ///< decide_batch, certified, with rate
-  Latency exact_solver;               ///< pinning::ExactSolver::solve on the same graphs
+  Latency exact_solver;               ///< pinning::ExactSolver::solve on the same graphs (N <= 20 only)
+  /// pinning::GaSolver::solve (default GaSettings, the datasets' GA) on the first graphs, when the dataset was
+  /// labelled by the GA (at most ga_samples graphs: a GA run takes ~0.1-1 s at N = 30).
+  Latency ga_solver;
 };
 
 /// Evaluates `model` on `data` (labels must be for the same N and gains).

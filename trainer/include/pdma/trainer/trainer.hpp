@@ -2,6 +2,7 @@
 // Adam(W) on the BCE over the N pin bits, LR schedule, early stopping, and the self-verifying model file.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -118,6 +119,24 @@ struct TrainResult {
   nlohmann::json metrics;      ///< final validation and test metrics (also in model.training())
   double train_seconds = 0;         ///< wall time of train()
   double train_samples_per_s = 0;   ///< training samples per second over all epochs (forward + backward + update)
+  /// Stopped by TrainControl before the end: `model` is not set, the checkpoint holds the state to resume from.
+  bool interrupted = false;
+  bool resumed = false;             ///< started from a checkpoint
+};
+
+/// Checkpointing and interruption of train() (all optional).
+struct TrainControl {
+  /// Written atomically (temp file, fsync, rename) after every epoch and when stopped ("" = no checkpoint).
+  /// Binary; holds the parameters, the Adam moments, the best model so far, the history, the sample order and the
+  /// position inside the epoch, plus a fingerprint of the config (threads excluded) and the dataset.
+  std::filesystem::path checkpoint;
+  /// Continue from `checkpoint`; the result is byte-identical to an uninterrupted run with the same thread count.
+  /// A checkpoint of another config or dataset is refused (pdma::InputError).
+  bool resume = false;
+  /// Checked after every mini-batch: when set, the state is checkpointed and train() returns with interrupted.
+  const std::atomic<bool>* stop = nullptr;
+  /// The same, as a callback (tests); called after every mini-batch with the number of batches run so far.
+  std::function<bool(long long)> stop_after;
 };
 
 /// Called after every epoch (e.g. to print progress); silent by default.
@@ -125,6 +144,9 @@ using ProgressFn = std::function<void(const EpochLog&)>;
 
 /// Trains on `data` with `config`; deterministic for a given seed and thread count.
 TrainResult train(const TrainingData& data, const TrainerConfig& config, const ProgressFn& progress = {});
+/// The same with checkpoints, resume and a stop flag (see TrainControl).
+TrainResult train(const TrainingData& data, const TrainerConfig& config, const ProgressFn& progress,
+                  const TrainControl& control);
 
 /// Writes the history as CSV (header: epoch,learning_rate,train_loss,val_loss,val_exact,val_bit,seconds,samples_per_s).
 void write_history_csv(const std::vector<EpochLog>& history, const std::filesystem::path& path);
