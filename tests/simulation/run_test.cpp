@@ -276,10 +276,15 @@ TEST(RunFile, KilledRunIsReadableUpToItsLastFlush) {
   ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "the child was meant to be killed";
   const ps::RunData d = ps::read_run(path);
   EXPECT_FALSE(d.complete);
-  // Flushed after the segments ending at 0.5 s and 2.5 s: samples 0 .. 2.5 s.
-  ASSERT_EQ(d.time.size(), 2501);
-  EXPECT_DOUBLE_EQ(d.time[2500], 2.5);
-  EXPECT_EQ(d.omega.rows(), 2501);
+  // Flushed at every segment end and every 0.1 s of simulated time (RunControl::flush_interval): killed at
+  // t > 3.0 s, the file holds samples 0 .. t_last with 2.9 <= t_last <= 3.0, all series equally long.
+  ASSERT_GE(d.time.size(), 2901);
+  ASSERT_LE(d.time.size(), 3001);
+  EXPECT_GE(d.time[d.time.size() - 1], 2.9 - 1e-9);
+  EXPECT_EQ(d.omega.rows(), d.time.size());
+  EXPECT_EQ(d.status, "running");
+  const ps::StateSnapshot st = ps::read_state(path);  // the state of the last flush
+  EXPECT_NEAR(st.time, d.time[d.time.size() - 1], 1e-12);
   EXPECT_EQ(d.decisions.size(), 1u);
   EXPECT_NO_THROW(ps::summarize(d));
 }
