@@ -231,6 +231,7 @@ SimulateReport simulate(const SimulateOptions& opt) {
   if (opt.atol) is.atol = *opt.atol;
   if (opt.max_step) is.max_step = *opt.max_step;
   if (opt.max_steps) is.max_steps = *opt.max_steps;
+  is.linear_solver = opt.linear_solver;
   is.validate();
 
   RunMetadata meta;

@@ -70,6 +70,7 @@ struct SimulateOptions {
   /// Integrator overrides (none: the scenario's solver block, then IntegratorSettings' defaults).
   std::optional<double> rtol, atol, max_step;
   std::optional<long> max_steps;
+  LinearSolverKind linear_solver = LinearSolverKind::automatic;  ///< Newton solver (automatic: KLU for mg38-size)
   double flush_interval = 0.1;        ///< s of simulated time between flushes of the run file (> 0)
 
   SummarySettings summary;            ///< settling bands and decay-fit settings of the summary
