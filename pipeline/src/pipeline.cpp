@@ -177,7 +177,7 @@ PipelineResult run_pipeline(const PipelineConfig& cfg, const PipelineOptions& op
       ro.stop = opt.stop;
       ro.progress_interval_s = 10.0;
       ro.on_progress = [&, name](const generator::Progress& p) {
-        if (p.topologies_done >= p.n_topologies) return;
+        if (p.topologies_done <= 0 || p.topologies_done >= p.n_topologies) return;
         char line[200];
         std::snprintf(line, sizeof line, "      %s: %lld/%lld topologies, %lld samples, %.0f samples/s", name.c_str(),
                       static_cast<long long>(p.topologies_done), static_cast<long long>(p.n_topologies),
@@ -330,7 +330,7 @@ PipelineResult run_pipeline(const PipelineConfig& cfg, const PipelineOptions& op
       so.policy = policy;
       if (dnn) so.model = std::make_shared<const infer::Model>(infer::load_model(out / model_file));
       so.until = cfg.until;
-      so.write_summary = true;
+      so.write_summary = false;  // written below, next to the committed run file
       so.stop = opt.stop;
       so.log = [&](const std::string& line) { log("      " + line); };
       simulation::SimulateReport rep;
