@@ -3,8 +3,12 @@
 // conj(diag(I)) diag(V/|V|), dS/domega = diag(V) conj(dY/domega V)).
 #include "pdma/microgrid/power_flow.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <Eigen/LU>
 
@@ -277,6 +281,37 @@ void PowerFlowProblem::fill(const Eigen::VectorXd& w, PowerFlowResult& r) const 
   r.P_loss_shunt = s.V.squaredNorm() / c_->rN;
 }
 
+namespace {
+/// "; worst mismatches [p.u.]: P[bus 18] = 0.83, Q[bus 18] = -0.41, ..." for a failed solve: the `count` largest
+/// |F| entries, named by the stacking of PowerFlowProblem::mismatch (P at every bus, then Q at the buses whose V is
+/// an unknown, in the order of the V columns).
+std::string worst_mismatches(const PowerFlowProblem& prob, const Case& c, const Eigen::VectorXd& F, int count) {
+  std::vector<std::string> q_names;
+  for (const std::string& u : prob.unknown_names())
+    if (u.rfind("V[", 0) == 0) {
+      std::string q = u;  // "V[bus 5]" -> "Q[bus 5]" (edited in place: GCC 12 warns on "Q" + string&&)
+      q[0] = 'Q';
+      q_names.push_back(std::move(q));
+    }
+  std::vector<int> order(static_cast<std::size_t>(F.size()));
+  for (int i = 0; i < F.size(); ++i) order[static_cast<std::size_t>(i)] = i;
+  const auto mag = [&](int i) { return std::isfinite(F(i)) ? std::abs(F(i)) : INFINITY; };
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return mag(a) > mag(b); });
+  std::string out = "; worst mismatches [p.u.]:";
+  for (int k = 0; k < std::min<int>(count, static_cast<int>(order.size())); ++k) {
+    const int i = order[static_cast<std::size_t>(k)];
+    std::string name = i < c.n_buses() ? "P[bus " + std::to_string(c.buses[static_cast<std::size_t>(i)].id) + "]"
+                       : static_cast<std::size_t>(i - c.n_buses()) < q_names.size()
+                           ? q_names[static_cast<std::size_t>(i - c.n_buses())]
+                           : "equation " + std::to_string(i);
+    char buf[32];
+    std::snprintf(buf, sizeof buf, " = %.6g", F(i));
+    out += (k ? ", " : " ") + name + buf;
+  }
+  return out;
+}
+}  // namespace
+
 PowerFlowResult solve_power_flow(const Case& c, const PowerFlowOptions& opt) {
   opt.validate();
   PowerFlowProblem prob(c, opt.mode);
@@ -292,14 +327,20 @@ PowerFlowResult solve_power_flow(const Case& c, const PowerFlowOptions& opt) {
   while (res > opt.tolerance) {
     if (it >= opt.max_iterations) {
       r.message = "not converged: iteration cap " + std::to_string(opt.max_iterations) + " reached (residual " +
-                  std::to_string(res) + ")";
+                  std::to_string(res) + ")" + worst_mismatches(prob, c, F, 3);
       break;
     }
     prob.jacobian(w, J);
     Eigen::PartialPivLU<Eigen::MatrixXd> lu(J);
     const Eigen::VectorXd dw = lu.solve(-F);
-    if (!dw.allFinite()) {
-      r.message = "not converged: singular Jacobian at iteration " + std::to_string(it + 1);
+    // A numerically singular Newton matrix (reciprocal condition estimate at rounding level) gives a meaningless
+    // step even when it is finite: refused with the estimate.
+    const double rcond = lu.rcond();
+    if (!dw.allFinite() || !(rcond > 1e-15)) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, " (reciprocal condition estimate %.3g)", rcond);
+      r.message = "not converged: singular or ill-conditioned Jacobian at iteration " + std::to_string(it + 1) + buf +
+                  worst_mismatches(prob, c, F, 3);
       break;
     }
     // Step halving while the mismatch grows (at most 8 halvings); Newton's full step near the solution.
@@ -312,7 +353,8 @@ PowerFlowResult solve_power_flow(const Case& c, const PowerFlowOptions& opt) {
     }
     ++it;
     if (!std::isfinite(resnew)) {
-      r.message = "not converged: the iterate diverged at iteration " + std::to_string(it);
+      r.message = "not converged: the iterate diverged at iteration " + std::to_string(it) +
+                  worst_mismatches(prob, c, F, 3);
       break;
     }
     w = wnew;
