@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -260,6 +261,8 @@ class AttrReader {
     Handle a = open(name, H5T_FLOAT, "a number");
     double v = 0;
     if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) fail(std::string("root attribute '") + name + "': unreadable");
+    if (!std::isfinite(v))
+      fail(std::string("root attribute '") + name + "': expected a finite number, got " + std::to_string(v));
     return v;
   }
   bool flag(const char* name) const {
@@ -533,14 +536,30 @@ Rows DatasetReader::read(std::int64_t begin, std::int64_t end) const {
   return r;
 }
 
+namespace {
+/// Refuses a NaN or infinite value read from a float column (a corrupted or hand-edited file): names the row.
+template <class T>
+void check_finite(const std::filesystem::path& path, const char* column, std::int64_t begin, std::int64_t end,
+                  std::size_t width, const T* v) {
+  const std::size_t count = static_cast<std::size_t>(end - begin) * width;
+  for (std::size_t i = 0; i < count; ++i)
+    if (!std::isfinite(v[i]))
+      throw InputError(path.string() + ": dataset '" + column + "' row " +
+                       std::to_string(begin + static_cast<std::int64_t>(i / width)) + ", column " +
+                       std::to_string(i % width) + ": expected a finite number, got " + std::to_string(v[i]));
+}
+}  // namespace
+
 void DatasetReader::read_laplacian(std::int64_t b, std::int64_t e, float* out) const {
   impl_->read_column(0, b, e, out, H5T_NATIVE_FLOAT);
+  check_finite(impl_->path, "laplacian", b, e, column_width(0, impl_->attrs.n_agents), out);
 }
 void DatasetReader::read_pinning(std::int64_t b, std::int64_t e, std::uint8_t* out) const {
   impl_->read_column(1, b, e, out, H5T_NATIVE_UINT8);
 }
 void DatasetReader::read_rate(std::int64_t b, std::int64_t e, double* out) const {
   impl_->read_column(2, b, e, out, H5T_NATIVE_DOUBLE);
+  check_finite(impl_->path, "rate", b, e, 1, out);
 }
 void DatasetReader::read_cardinality(std::int64_t b, std::int64_t e, std::uint8_t* out) const {
   impl_->read_column(3, b, e, out, H5T_NATIVE_UINT8);
