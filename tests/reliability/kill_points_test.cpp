@@ -1,0 +1,123 @@
+// Crash safety of `pdma generate`: the command is SIGKILLed at 12 random moments (drawn from a fixed seed as
+// fractions of the uninterrupted run's wall time, so the points spread over the whole run: chunk computation, part
+// writes, index rewrites, the final merge). After each kill the file, if any, must open, say complete = 0 and hold a
+// prefix of the reference rows; `--resume` must then finish it with exactly the reference content (same content
+// hash, same rows). At least 10 of the 12 must be real kills (the run had not finished yet).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "pdma/generator/dataset.hpp"
+#include "pdma/pinning/random.hpp"
+#include "process.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace rel = pdma::reliability;
+namespace ds = pdma::dataset;
+using Clock = std::chrono::steady_clock;
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::path(PDMA_TEST_TMP) / (name + "-" + std::to_string(getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string hash_of(const std::string& stdout_text) {
+  const auto nl = stdout_text.rfind('{');
+  if (nl == std::string::npos) return "";
+  const nlohmann::json j = nlohmann::json::parse(stdout_text.substr(nl), nullptr, false);
+  return j.is_object() && j.contains("content_hash") ? j["content_hash"].get<std::string>() : "";
+}
+
+std::vector<std::string> generate_args(const fs::path& cfg, const fs::path& out, bool resume) {
+  std::vector<std::string> a = {"generate", "--quiet", "--threads", "1", "--config", cfg.string(), "--out", out.string()};
+  if (resume) a.push_back("--resume");
+  return a;
+}
+
+// N = 8 Watts-Strogatz graphs, exact labels, 24 chunks of 15 topologies: about a second of work in Release.
+nlohmann::json small_config() {
+  return {{"n_agents", 8},          {"topology", {{"model", "watts_strogatz"}, {"k", 4}, {"p", 0.2}}},
+          {"n_topologies", 360},    {"disruption", {{"include_disconnected", true}}},
+          {"labeler", "exact"},     {"seed", 77},
+          {"chunk_size", 15}};
+}
+
+TEST(KillPoints, SigkillAtTwelveRandomPointsThenResumeEqualsUninterruptedRun) {
+  const fs::path dir = scratch("kill-points");
+  const fs::path cfg = dir / "config.json";
+  std::ofstream(cfg) << small_config().dump(1) << "\n";
+
+  // Reference: one uninterrupted run, timed.
+  const fs::path ref = dir / "reference.h5";
+  const auto t0 = Clock::now();
+  const rel::Outcome r0 = rel::run(PDMA_EXE, generate_args(cfg, ref, false), dir / "reference", std::chrono::minutes(10));
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  ASSERT_TRUE(r0.exited && r0.exit_code == 0) << r0.err;
+  const std::string ref_hash = hash_of(r0.out);
+  ASSERT_EQ(ref_hash.size(), 64u) << r0.out;
+  const ds::DatasetReader ref_reader(ref);
+  const ds::Rows ref_rows = ref_reader.read(0, ref_reader.n_samples());
+  ASSERT_GT(ref_rows.size(), 0u);
+
+  pdma::pinning::Rng rng(pdma::pinning::derive_seed(20261213, {7}));
+  int killed = 0;
+  for (int point = 0; point < 12; ++point) {
+    SCOPED_TRACE("kill point " + std::to_string(point));
+    const double fraction = 0.03 + 0.94 * rng.uniform01();
+    const auto delay = std::chrono::microseconds(static_cast<long long>(fraction * wall * 1e6));
+    const fs::path out = dir / ("killed-" + std::to_string(point) + ".h5");
+    const pid_t pid = rel::spawn(PDMA_EXE, generate_args(cfg, out, false), dir / "k.stdout", dir / "k.stderr");
+    ASSERT_GT(pid, 0);
+    std::this_thread::sleep_for(delay);
+    kill(pid, SIGKILL);
+    const rel::Outcome k = rel::wait_for(pid, std::chrono::minutes(2));
+    if (k.signal == SIGKILL) {
+      ++killed;
+      // Readable up to the last finished chunk, marked incomplete, a prefix of the reference.
+      if (fs::exists(out)) {
+        const ds::DatasetReader r(out);
+        EXPECT_FALSE(r.complete());
+        const ds::Rows got = r.read(0, r.n_samples());
+        ASSERT_LE(got.size(), ref_rows.size());
+        EXPECT_TRUE(std::equal(got.laplacian.begin(), got.laplacian.end(), ref_rows.laplacian.begin()));
+        EXPECT_TRUE(std::equal(got.pinning.begin(), got.pinning.end(), ref_rows.pinning.begin()));
+        EXPECT_TRUE(std::equal(got.rate.begin(), got.rate.end(), ref_rows.rate.begin()));
+      }
+    } else {
+      ASSERT_TRUE(k.exited && k.exit_code == 0) << "the unkilled run failed: " << rel::slurp(dir / "k.stderr");
+    }
+    // Resume (also when the kill came before the file existed, or after it was complete).
+    const rel::Outcome res =
+        rel::run(PDMA_EXE, generate_args(cfg, out, true), dir / ("resume-" + std::to_string(point)), std::chrono::minutes(10));
+    ASSERT_TRUE(res.exited && res.exit_code == 0) << res.err;
+    EXPECT_EQ(hash_of(res.out), ref_hash) << res.out;
+    const ds::DatasetReader r(out);
+    EXPECT_TRUE(r.complete());
+    const ds::Rows got = r.read(0, r.n_samples());
+    ASSERT_EQ(got.size(), ref_rows.size());
+    EXPECT_EQ(got.laplacian, ref_rows.laplacian);
+    EXPECT_EQ(got.pinning, ref_rows.pinning);
+    EXPECT_EQ(got.rate, ref_rows.rate);
+    EXPECT_EQ(got.topology_id, ref_rows.topology_id);
+    EXPECT_EQ(got.removed_links, ref_rows.removed_links);
+    EXPECT_FALSE(fs::exists(out.string() + ".parts")) << "parts left after the resumed run";
+    fs::remove(out);
+  }
+  EXPECT_GE(killed, 10) << "too few kills landed inside the run (" << killed << " of 12)";
+  RecordProperty("kills", killed);
+  std::printf("kill points survived: %d of 12 (reference run %.2f s)\n", killed, wall);
+  fs::remove_all(dir);
+}
+
+}  // namespace
