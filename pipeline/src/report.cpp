@@ -290,7 +290,8 @@ std::string write_report(const ReportContext& c) {
 
   // ---- reproduce ----
   o << "## Reproduce\n\nThe whole job: `" << c.command_line
-    << "` (steps whose stamps are up to date are skipped; `--force` reruns all). The same steps by hand:\n\n```sh\n";
+    << "` (steps whose stamps are up to date are skipped; `--force` reruns all). The same steps by hand, from "
+       "the output folder (relative paths of inputs as seen from where the pipeline ran):\n\n```sh\n";
   o << "pdma generate --config " << quote_arg(cfg.dataset_source == "inline" ? "DATASET.json" : cfg.dataset_source)
     << " --out data/train.h5\n";
   o << "pdma generate --config " << quote_arg(cfg.test_set_source == "inline" ? "TEST.json" : cfg.test_set_source)
