@@ -217,7 +217,7 @@ PipelineResult run_pipeline(const PipelineConfig& cfg, const PipelineOptions& op
     s.config = {{"trainer", cfg.trainer.to_json()}};
     s.config["trainer"].erase("threads");  // the model does not depend on the thread count
     s.inputs = [&] { return json{{"dataset", dataset_hash("dataset")}}; };
-    s.run = [&](bool) {
+    s.run = [&](bool resume) {
       const trainer::TrainingData data = trainer::load_dataset(out / train_file, cfg.trainer.max_samples);
       trainer::TrainerConfig tc = cfg.trainer;
       tc.threads = threads;
@@ -228,15 +228,24 @@ PipelineResult run_pipeline(const PipelineConfig& cfg, const PipelineOptions& op
                       "      epoch %3d/%d  loss %.5f  val_loss %.5f  val_exact %.4f  %.1f s  %.0f samples/s", e.epoch,
                       tc.epochs, e.train_loss, e.val_loss, e.val_exact, e.seconds, e.samples_per_s);
         log(line);
-        check_stop();  // training has no checkpoint: an interrupted step is redone whole
       };
-      const trainer::TrainResult tr = trainer::train(data, tc, progress);
+      // Checkpointed after every epoch and when stopped (after the current mini-batch); a rerun of the same step
+      // continues from it (byte-identical to an uninterrupted run with the same thread count).
+      trainer::TrainControl control;
+      control.checkpoint = stamps / "train.checkpoint";
+      control.resume = resume && fs::exists(control.checkpoint, ec);
+      if (!resume) fs::remove(control.checkpoint, ec);
+      control.stop = opt.stop;
+      if (control.resume) log("      train: resuming from " + control.checkpoint.string());
+      const trainer::TrainResult tr = trainer::train(data, tc, progress, control);
+      if (tr.interrupted) throw Interrupted{};
       const fs::path wm = work / "model.json", wh = work / "model.history.csv";
       infer::save_model(tr.model, wm);
       trainer::write_history_csv(tr.history, wh);
       (void)infer::load_model(wm);  // the written file verifies itself (hash, test vectors)
       commit_file(wh, out / history_file);
       commit_file(wm, out / model_file);
+      fs::remove(control.checkpoint, ec);
       json history = json::array();
       for (const auto& e : tr.history)
         history.push_back({{"epoch", e.epoch},
@@ -259,6 +268,7 @@ PipelineResult run_pipeline(const PipelineConfig& cfg, const PipelineOptions& op
                             {"validation", tr.split.graphs_validation},
                             {"test", tr.split.graphs_test}}},
                 {"threads", threads},
+                {"resumed", tr.resumed},
                 {"history", history}};
       return r;
     };

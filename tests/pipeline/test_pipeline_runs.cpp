@@ -48,6 +48,7 @@ TEST(PipelineRuns, SignalsStopCleanlyAndARerunResumes) {
   EXPECT_TRUE(fs::exists(out / "stamps/dataset.json"));
   EXPECT_FALSE(fs::exists(out / "stamps/train.json"));
   EXPECT_FALSE(fs::exists(out / "model/model.json"));
+  EXPECT_TRUE(fs::exists(out / "stamps/train.checkpoint"));  // written after every epoch
 
   // Finish with a quick training (the config change only affects the training and later steps).
   c["train"]["config"]["epochs"] = 1;
@@ -60,6 +61,7 @@ TEST(PipelineRuns, SignalsStopCleanlyAndARerunResumes) {
   EXPECT_EQ(st["test_set"], "up to date");
   EXPECT_EQ(st["train"], "running: no stamp");
   EXPECT_FALSE(fs::exists(out / ".work"));
+  EXPECT_FALSE(fs::exists(out / "stamps/train.checkpoint"));  // another trainer config: not resumed, then removed
   (void)pdma::infer::load_model(out / "model/model.json");
 
   // The resumed dataset equals an uninterrupted generation of the same config.
