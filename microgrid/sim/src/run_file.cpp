@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <cinttypes>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <limits>
 #include <fstream>
 #include <stdexcept>
+#include <type_traits>
 
 #include "pdma/pinning/error.hpp"
 
@@ -524,6 +526,13 @@ struct Reader {
     for (hsize_t x : dims) total *= x;
     std::vector<T> out(total * (H5Tget_size(memtype) / sizeof(T)));  // fixed strings: several T per element
     if (total > 0) ok(H5Dread(d.get(), memtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), where, std::string("read ") + path);
+    if constexpr (std::is_floating_point_v<T>) {
+      // A NaN or Inf in a float series is a corrupted or hand-edited file (the writer stores finite values only).
+      for (std::size_t i = 0; i < out.size(); ++i)
+        if (!std::isfinite(out[i]))
+          bad(std::string("dataset '") + path + "' element " + std::to_string(i) + ": expected a finite number, got " +
+              std::to_string(out[i]));
+    }
     return out;
   }
 
