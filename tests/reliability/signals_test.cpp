@@ -1,6 +1,6 @@
 // SIGINT and SIGTERM end pdma's long commands cleanly: `generate` stops after the current chunk with exit 130 / 143,
-// leaving a readable, incomplete file that `--resume` finishes with the uninterrupted run's content; `train` (which
-// writes its model only at the end, atomically) ends without leaving a model, a history or a temporary file;
+// leaving a readable, incomplete file that `--resume` finishes with the uninterrupted run's content; `train` ends
+// without leaving a model, a history or a temporary file (its resume checkpoint may stay);
 // `simulate` and `pipeline` are exercised when this pdma has them (skipped otherwise).
 #include <gtest/gtest.h>
 
@@ -140,7 +140,9 @@ TEST_P(TrainSignal, EndsWithoutLeavingAPartialModel) {
   const std::string err = rel::slurp(dir / "t.stderr");
   EXPECT_FALSE(rel::has_sanitizer_report(err)) << err;
   std::vector<std::string> left;
-  for (const auto& e : fs::directory_iterator(dir / "out")) left.push_back(e.path().filename().string());
+  // The trainer's resume checkpoint (NAME.checkpoint, written atomically after epochs) may stay; nothing else.
+  for (const auto& e : fs::directory_iterator(dir / "out"))
+    if (e.path().filename() != "m.checkpoint") left.push_back(e.path().filename().string());
   EXPECT_TRUE(left.empty()) << "left behind: " << (left.empty() ? "" : left.front());
   fs::remove_all(dir);
 }
