@@ -287,14 +287,20 @@ Model parse_model(const nlohmann::json& doc, std::string_view source_view, const
                                                        std::to_string(L.in) + " values (in), got " +
                                                        (jw.is_array() ? std::to_string(jw.size()) + " rows"
                                                                       : io::json_type_name(jw))));
+    // Every row's length is checked before the out x in buffer is allocated, so the memory asked for is bounded by
+    // what the file really holds (a header declaring a huge layer over short rows is refused, not allocated).
+    for (int o = 0; o < L.out; ++o) {
+      const nlohmann::json& row = jw[o];
+      if (!row.is_array() || row.size() != static_cast<std::size_t>(L.in))
+        throw InputError(io::field_error(source, wf + "[" + std::to_string(o) + "]",
+                                         "expected " + std::to_string(L.in) + " values (in), got " +
+                                             (row.is_array() ? std::to_string(row.size()) + " values"
+                                                             : io::json_type_name(row))));
+    }
     L.weight.resize(static_cast<std::size_t>(L.in) * L.out);
     for (int o = 0; o < L.out; ++o) {
       const std::string rf = wf + "[" + std::to_string(o) + "]";
       const nlohmann::json& row = jw[o];
-      if (!row.is_array() || row.size() != static_cast<std::size_t>(L.in))
-        throw InputError(io::field_error(source, rf, "expected " + std::to_string(L.in) + " values (in), got " +
-                                                         (row.is_array() ? std::to_string(row.size()) + " values"
-                                                                         : io::json_type_name(row))));
       for (int i = 0; i < L.in; ++i) {
         const std::string ef = rf + "[" + std::to_string(i) + "]";
         const double v = lr.convert<double>(row[i], ef);
