@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "pdma/infer/sha256.hpp"
+#include "pdma/simulation/integrator.hpp"
 #include "pdma/version.hpp"
 
 namespace pdma::pipeline {
@@ -205,7 +206,10 @@ std::string write_report(const ReportContext& c) {
     if (!s) continue;
     if (!any_run) {
       o << "## Time-domain runs\n\nCase `" << cfg.case_file.string()
-        << "`, started from its power-flow steady state; CVODE (BDF, Newton, dense, analytic Jacobian). Settling: "
+        << "`, started from its power-flow steady state; CVODE (BDF, Newton, the model's analytic Jacobian; sparse "
+           "KLU linear solver above "
+        << simulation::kSparseThreshold
+        << " states, dense below). Settling: "
            "back within ±1e-4 p.u. of omega_ref (frequency) and ±1e-3 p.u. of V_ref (DG voltages) after each "
            "event; dnn runs embed the model trained above (certified decoding).\n\n";
       o << "| run | scenario | policy | simulated | run wall time | x real time | steps | rhs | Jacobians |\n"

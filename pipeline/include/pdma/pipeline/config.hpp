@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pdma/generator/config.hpp"
+#include "pdma/infer/decide.hpp"
 #include "pdma/simulation/scenario.hpp"
 #include "pdma/trainer/trainer.hpp"
 
@@ -28,8 +29,10 @@ struct EvaluateSettings {
   std::size_t max_samples = 0;          ///< 0 = every test sample
   std::size_t latency_samples = 5000;   ///< graphs timed one decision at a time
   std::size_t solver_samples = 1000;    ///< graphs the exact solver is timed on
-  int search_budget = 0;                ///< certified decoding: score-guided search budget (0 = off)
-  int rate_candidates = 0;              ///< certified decoding: same-cardinality rate search (0 = off)
+  /// Certified decoding: score-guided search budget (0 = off); the inference library's default.
+  int search_budget = infer::DecideOptions{}.search_budget;
+  /// Certified decoding: same-cardinality rate search (0 = off); the inference library's default.
+  int rate_candidates = infer::DecideOptions{}.rate_candidates;
 };
 
 /// The whole pipeline. Everything that determines an output is here (threads only change the speed).
