@@ -15,6 +15,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "pdma/generator/dataset.hpp"
 #include "pdma/generator/generate.hpp"
 #include "pdma/infer/model.hpp"
 #include "pdma/pinning/error.hpp"
@@ -494,12 +495,12 @@ PipelineResult run_pipeline(const PipelineConfig& cfg, const PipelineOptions& op
       st.key = key;
       st.config = s.config;
       st.inputs = inputs;
-      st.started_utc = utc_now();
+      st.started_utc = dataset::utc_now_iso8601();
       const double load0 = load_average();
       StepResult r = s.run(resume);
       for (const auto& rel : r.outputs) st.outputs.push_back(record_file(out, rel));
       st.seconds = since(t0);
-      st.finished_utc = utc_now();
+      st.finished_utc = dataset::utc_now_iso8601();
       st.info = std::move(r.info);
       st.info["load_average_start"] = load0;
       st.info["load_average_end"] = load_average();

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "pdma/generator/dataset.hpp"
 #include "pdma/infer/sha256.hpp"
 #include "pdma/simulation/integrator.hpp"
 #include "pdma/version.hpp"
@@ -95,7 +96,7 @@ std::string write_report(const ReportContext& c) {
 
   o << "# pdma pipeline report\n\n";
   if (!cfg.description.empty()) o << cfg.description << "\n\n";
-  o << "- written: " << utc_now() << " by pdma " << kVersion << "\n";
+  o << "- written: " << dataset::utc_now_iso8601() << " by pdma " << kVersion << "\n";
   o << "- machine: " << machine_description() << "\n";
   o << "- load average when the report was written: " << f("%.2f", load[0]) << ", " << f("%.2f", load[1]) << ", "
     << f("%.2f", load[2]) << " (1, 5, 15 min)\n";

@@ -59,7 +59,5 @@ void write_stamp(const std::filesystem::path& path, const Stamp& stamp);
 void write_file_atomic(const std::filesystem::path& path, std::string_view text);
 /// Renames `from` onto `to` (same file system) after fsyncing `from`, then fsyncs `to`'s folder.
 void commit_file(const std::filesystem::path& from, const std::filesystem::path& to);
-/// Current UTC time as "YYYY-MM-DDTHH:MM:SSZ".
-std::string utc_now();
 
 }  // namespace pdma::pipeline
