@@ -25,19 +25,8 @@ namespace rel = pdma::reliability;
 namespace ds = pdma::dataset;
 using Clock = std::chrono::steady_clock;
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::path(PDMA_TEST_TMP) / (name + "-" + std::to_string(getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-std::string hash_of(const std::string& stdout_text) {
-  const auto nl = stdout_text.rfind('{');
-  if (nl == std::string::npos) return "";
-  const nlohmann::json j = nlohmann::json::parse(stdout_text.substr(nl), nullptr, false);
-  return j.is_object() && j.contains("content_hash") ? j["content_hash"].get<std::string>() : "";
-}
+using rel::hash_of;
+using rel::scratch;
 
 std::vector<std::string> generate_args(const fs::path& cfg, const fs::path& out, bool resume) {
   std::vector<std::string> a = {"generate", "--quiet", "--threads", "1", "--config", cfg.string(), "--out", out.string()};

@@ -16,6 +16,8 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 extern char** environ;
 
 namespace pdma::reliability {
@@ -94,6 +96,22 @@ inline Outcome run(const std::string& exe, const std::vector<std::string>& args,
 inline bool has_sanitizer_report(const std::string& err) {
   return err.find("AddressSanitizer") != std::string::npos || err.find("runtime error:") != std::string::npos ||
          err.find("LeakSanitizer") != std::string::npos || err.find("UndefinedBehaviorSanitizer") != std::string::npos;
+}
+
+/// A fresh scratch folder PDMA_TEST_TMP/<name>-<pid> (one per test process: ctest runs tests in parallel).
+inline std::filesystem::path scratch(const std::string& name) {
+  const std::filesystem::path p = std::filesystem::path(PDMA_TEST_TMP) / (name + "-" + std::to_string(getpid()));
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p;
+}
+
+/// The content hash in the final JSON line `pdma generate` prints ("" when there is none).
+inline std::string hash_of(const std::string& stdout_text) {
+  const auto at = stdout_text.rfind('{');
+  if (at == std::string::npos) return "";
+  const nlohmann::json j = nlohmann::json::parse(stdout_text.substr(at), nullptr, false);
+  return j.is_object() && j.contains("content_hash") ? j["content_hash"].get<std::string>() : "";
 }
 
 }  // namespace pdma::reliability

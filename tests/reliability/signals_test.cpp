@@ -21,24 +21,8 @@ namespace fs = std::filesystem;
 namespace rel = pdma::reliability;
 using namespace std::chrono_literals;
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::path(PDMA_TEST_TMP) / (name + "-" + std::to_string(getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p;
-}
-
-std::string hash_of(const std::string& stdout_text) {
-  const auto at = stdout_text.rfind('{');
-  if (at == std::string::npos) return "";
-  const nlohmann::json j = nlohmann::json::parse(stdout_text.substr(at), nullptr, false);
-  return j.is_object() && j.contains("content_hash") ? j["content_hash"].get<std::string>() : "";
-}
-
-bool has_subcommand(const std::string& name) {
-  const rel::Outcome o = rel::run(PDMA_EXE, {name, "--help"}, fs::path(PDMA_TEST_TMP) / ("help-" + std::to_string(getpid())));
-  return o.exited && o.exit_code == 0;
-}
+using rel::hash_of;
+using rel::scratch;
 
 /// Polls until `pred` holds or the child exits; false when the child exited first.
 template <class P> bool wait_until(pid_t pid, P pred, std::chrono::seconds limit = 120s) {
