@@ -217,6 +217,11 @@ RunSummary run_generation(const GeneratorConfig& config, const RunOptions& opt) 
   Start start = Start::fresh;
   collectively(comm, [&] { start = precheck(config, opt); });
   if (start == Start::already_complete) {
+    // A run killed after the merge had replaced the file but before it removed the parts: they are not needed.
+    if (comm.rank() == 0) {
+      std::error_code ec;
+      std::filesystem::remove_all(parts, ec);
+    }
     const dataset::DatasetReader r(out);
     sum.samples = r.n_samples();
     sum.topologies_done = config.n_topologies;

@@ -109,4 +109,24 @@ TEST(KillPoints, SigkillAtTwelveRandomPointsThenResumeEqualsUninterruptedRun) {
   fs::remove_all(dir);
 }
 
+// The narrowest kill window, made deterministic: killed after the merge had replaced the output but before the
+// parts folder was removed (found by the random kill points under ASan). The resume must leave no parts behind.
+TEST(KillPoints, ResumeAfterAKillBetweenMergeAndCleanupRemovesTheParts) {
+  const fs::path dir = scratch("kill-after-merge");
+  const fs::path cfg = dir / "config.json";
+  std::ofstream(cfg) << small_config().dump(1) << "\n";
+  const fs::path out = dir / "out.h5";
+  const rel::Outcome r0 = rel::run(PDMA_EXE, generate_args(cfg, out, false), dir / "first", std::chrono::minutes(10));
+  ASSERT_TRUE(r0.exited && r0.exit_code == 0) << r0.err;
+  const fs::path parts = out.string() + ".parts";
+  ASSERT_FALSE(fs::exists(parts));
+  fs::create_directories(parts);  // what the kill leaves: the finished parts next to the merged file
+  std::ofstream(parts / "part-000000.h5") << "left over";
+  const rel::Outcome res = rel::run(PDMA_EXE, generate_args(cfg, out, true), dir / "resume", std::chrono::minutes(10));
+  ASSERT_TRUE(res.exited && res.exit_code == 0) << res.err;
+  EXPECT_EQ(hash_of(res.out), hash_of(r0.out));
+  EXPECT_FALSE(fs::exists(parts)) << "parts left after resuming a complete file";
+  fs::remove_all(dir);
+}
+
 }  // namespace
