@@ -1,5 +1,6 @@
 // pdma plot on a run file written by the run writer (the secondary-control fixture through Case 2 with exact).
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -18,9 +19,11 @@ namespace pp = pdma::pinning;
 
 namespace {
 
+// One scratch folder per test process: ctest runs the tests of this binary in parallel processes.
 const std::string kTmp = [] {
-  fs::create_directories(PDMA_TEST_TMP);
-  return std::string(PDMA_TEST_TMP);
+  const std::string d = std::string(PDMA_TEST_TMP) + "/plot-" + std::to_string(getpid());
+  fs::create_directories(d);
+  return d;
 }();
 
 int run_cli(const std::string& args, std::string* err = nullptr) {
