@@ -63,7 +63,9 @@ TEST(KillPoints, SigkillAtTwelveRandomPointsThenResumeEqualsUninterruptedRun) {
   int killed = 0;
   for (int point = 0; point < 12; ++point) {
     SCOPED_TRACE("kill point " + std::to_string(point));
-    const double fraction = 0.03 + 0.94 * rng.uniform01();
+    // Up to 3/4 of the reference wall time: a run can be faster than the reference on a shared machine, and a kill
+    // after the exit proves nothing (the window between merge and cleanup has its own deterministic test below).
+    const double fraction = 0.03 + 0.72 * rng.uniform01();
     const auto delay = std::chrono::microseconds(static_cast<long long>(fraction * wall * 1e6));
     const fs::path out = dir / ("killed-" + std::to_string(point) + ".h5");
     const pid_t pid = rel::spawn(PDMA_EXE, generate_args(cfg, out, false), dir / "k.stdout", dir / "k.stderr");
