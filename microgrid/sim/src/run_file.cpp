@@ -554,11 +554,9 @@ struct Reader {
   }
 };
 
-}  // namespace
-
-RunData read_run(const std::filesystem::path& path) {
+// Opens `path` read-only for a Reader; a missing, foreign or unreadable file is an InputError naming it.
+void open_for_reading(Reader& r, const std::filesystem::path& path) {
   quiet_hdf5();
-  Reader r;
   r.where = path.string();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError(r.where + ": no such file");
@@ -566,6 +564,13 @@ RunData read_run(const std::filesystem::path& path) {
   const hid_t f = H5Fopen(r.where.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f < 0) throw InputError(r.where + ": cannot be opened as an HDF5 file");
   r.file = H5Id(f, H5Fclose);
+}
+
+}  // namespace
+
+RunData read_run(const std::filesystem::path& path) {
+  Reader r;
+  open_for_reading(r, path);
   RunData out;
   if (!r.has_attr("format") || r.attr_string("format") != "pdma-run")
     r.bad("not a pdma run file (root attribute 'format' is not \"pdma-run\")");
@@ -691,15 +696,8 @@ RunData read_run(const std::filesystem::path& path) {
 }
 
 StateSnapshot read_state(const std::filesystem::path& path) {
-  quiet_hdf5();
   Reader r;
-  r.where = path.string();
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(r.where + ": no such file");
-  if (H5Fis_hdf5(r.where.c_str()) <= 0) throw InputError(r.where + ": not an HDF5 file");
-  const hid_t f = H5Fopen(r.where.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) throw InputError(r.where + ": cannot be opened as an HDF5 file");
-  r.file = H5Id(f, H5Fclose);
+  open_for_reading(r, path);
   if (!r.has("state/x") || !r.has("state/names"))
     r.bad("no state stored (expected the datasets state/x and state/names, as a pdma run file has)");
   StateSnapshot out;
