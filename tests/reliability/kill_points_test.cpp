@@ -1,12 +1,16 @@
-// Crash safety of `pdma generate`: the command is SIGKILLed at 12 random moments (drawn from a fixed seed as
-// fractions of the uninterrupted run's wall time, so the points spread over the whole run: chunk computation, part
-// writes, index rewrites, the final merge). After each kill the file, if any, must open, say complete = 0 and hold a
-// prefix of the reference rows; `--resume` must then finish it with exactly the reference content (same content
-// hash, same rows). At least 10 of the 12 must be real kills (the run had not finished yet).
+// Crash safety of `pdma generate`: the command is SIGKILLed at 12 random points of its progress, drawn from a fixed
+// seed: after j of its 24 chunk parts exist (j uniform in 0..23), plus a random fraction of one chunk's time. The
+// points are tied to the run's own progress, not to the wall clock, so they spread over the whole run (start-up,
+// chunk computation, part writes, index rewrites, the final merge) on a slow machine and on a fast one alike. After
+// each kill the file, if any, must open and hold a prefix of the reference rows (complete = 0, or all of them when
+// the kill came after the final merge); `--resume` must then finish it with exactly the reference content (same
+// content hash, same rows). A point whose run finished before the kill is retried without the sub-chunk delay (at
+// most twice); at least 10 of the 12 must be real kills.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -59,34 +63,43 @@ TEST(KillPoints, SigkillAtTwelveRandomPointsThenResumeEqualsUninterruptedRun) {
   const ds::Rows ref_rows = ref_reader.read(0, ref_reader.n_samples());
   ASSERT_GT(ref_rows.size(), 0u);
 
+  constexpr int kChunks = 24;  // n_topologies / chunk_size
+  const double chunk_wall = wall / kChunks;
   pdma::pinning::Rng rng(pdma::pinning::derive_seed(20261213, {7}));
   int killed = 0;
   for (int point = 0; point < 12; ++point) {
     SCOPED_TRACE("kill point " + std::to_string(point));
-    // Up to 3/4 of the reference wall time: a run can be faster than the reference on a shared machine, and a kill
-    // after the exit proves nothing (the window between merge and cleanup has its own deterministic test below).
-    const double fraction = 0.03 + 0.72 * rng.uniform01();
-    const auto delay = std::chrono::microseconds(static_cast<long long>(fraction * wall * 1e6));
+    const auto after_parts = static_cast<std::size_t>(rng.uniform01() * kChunks);  // 0..23
+    const double within = rng.uniform01();                                          // of one chunk's time
     const fs::path out = dir / ("killed-" + std::to_string(point) + ".h5");
-    const pid_t pid = rel::spawn(PDMA_EXE, generate_args(cfg, out, false), dir / "k.stdout", dir / "k.stderr");
-    ASSERT_GT(pid, 0);
-    std::this_thread::sleep_for(delay);
-    kill(pid, SIGKILL);
-    const rel::Outcome k = rel::wait_for(pid, std::chrono::minutes(2));
+    const fs::path parts = out.string() + ".parts";
+    rel::Outcome k;
+    for (int attempt = 0; attempt < 3; ++attempt) {
+      fs::remove(out);
+      fs::remove_all(parts);
+      const pid_t pid = rel::spawn(PDMA_EXE, generate_args(cfg, out, false), dir / "k.stdout", dir / "k.stderr");
+      ASSERT_GT(pid, 0);
+      if (rel::wait_until(pid, [&] { return rel::parts_in(parts) >= after_parts; }, std::chrono::minutes(2)) &&
+          attempt == 0)
+        std::this_thread::sleep_for(std::chrono::microseconds(static_cast<long long>(within * chunk_wall * 1e6)));
+      kill(pid, SIGKILL);
+      k = rel::wait_for(pid, std::chrono::minutes(2));
+      if (k.signal == SIGKILL) break;
+      ASSERT_TRUE(k.exited && k.exit_code == 0) << "the unkilled run failed: " << rel::slurp(dir / "k.stderr");
+    }
     if (k.signal == SIGKILL) {
       ++killed;
-      // Readable up to the last finished chunk, marked incomplete, a prefix of the reference.
+      // Readable up to the last finished chunk and a prefix of the reference; complete = 1 only when the kill came
+      // after the final merge's rename (then it is the whole reference).
       if (fs::exists(out)) {
         const ds::DatasetReader r(out);
-        EXPECT_FALSE(r.complete());
         const ds::Rows got = r.read(0, r.n_samples());
         ASSERT_LE(got.size(), ref_rows.size());
+        if (r.complete()) EXPECT_EQ(got.size(), ref_rows.size());
         EXPECT_TRUE(std::equal(got.laplacian.begin(), got.laplacian.end(), ref_rows.laplacian.begin()));
         EXPECT_TRUE(std::equal(got.pinning.begin(), got.pinning.end(), ref_rows.pinning.begin()));
         EXPECT_TRUE(std::equal(got.rate.begin(), got.rate.end(), ref_rows.rate.begin()));
       }
-    } else {
-      ASSERT_TRUE(k.exited && k.exit_code == 0) << "the unkilled run failed: " << rel::slurp(dir / "k.stderr");
     }
     // Resume (also when the kill came before the file existed, or after it was complete).
     const rel::Outcome res =

@@ -79,6 +79,30 @@ inline Outcome wait_for(pid_t pid, std::chrono::milliseconds limit) {
   return o;
 }
 
+/// Polls (every 1 ms) until `pred` holds or the child exits; false when the child exited first. The child is not
+/// reaped, so `wait_for` still reports how it ended.
+template <class P> bool wait_until(pid_t pid, P pred, std::chrono::milliseconds limit = std::chrono::seconds(120)) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (pred()) return true;
+    siginfo_t info{};
+    if (waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == pid)
+      return pred();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return pred();
+}
+
+/// Number of finished part files (`*.h5`) in a generator's `OUT.parts` folder (0 when it does not exist).
+inline std::size_t parts_in(const std::filesystem::path& dir) {
+  std::size_t n = 0;
+  std::error_code ec;
+  for (auto it = std::filesystem::directory_iterator(dir, ec); !ec && it != std::filesystem::directory_iterator();
+       it.increment(ec))
+    if (it->path().extension() == ".h5") ++n;
+  return n;
+}
+
 /// Runs pdma to completion (or the limit) in `scratch`-named capture files.
 inline Outcome run(const std::string& exe, const std::vector<std::string>& args, const std::filesystem::path& capture,
                    std::chrono::milliseconds limit = std::chrono::seconds(120)) {

@@ -24,25 +24,8 @@ using namespace std::chrono_literals;
 using rel::hash_of;
 using rel::scratch;
 
-/// Polls until `pred` holds or the child exits; false when the child exited first.
-template <class P> bool wait_until(pid_t pid, P pred, std::chrono::seconds limit = 120s) {
-  const auto deadline = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < deadline) {
-    int status = 0;
-    if (pred()) return true;
-    if (waitpid(pid, &status, WNOHANG) == pid) return false;
-    std::this_thread::sleep_for(2ms);
-  }
-  return pred();
-}
-
-std::size_t parts_in(const fs::path& dir) {
-  std::size_t n = 0;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.path().extension() == ".h5") ++n;
-  return n;
-}
+using rel::parts_in;
+using rel::wait_until;
 
 nlohmann::json generator_config(int n_topologies) {
   return {{"n_agents", 8},          {"topology", {{"model", "watts_strogatz"}, {"k", 4}, {"p", 0.2}}},
