@@ -31,8 +31,8 @@ namespace {
 class ExactSearch {
  public:
   /// Loads a graph; storage is reused between calls (one search object per thread), so a warm solve allocates
-  /// nothing here.
-  void reset(const Graph& g, const RateParams& p) {
+  /// nothing here. With `order`, search position q holds agent order[q] (a permutation of 0..N-1); without, agent q.
+  void reset(const Graph& g, const RateParams& p, const int* order = nullptr) {
     n_ = g.n_agents();
     nn_ = static_cast<std::size_t>(n_) * n_;
     c_ = p.pinning_gain;
@@ -51,9 +51,10 @@ class ExactSearch {
     best_lambda_ = 0.0;
     std::fill(a_.begin(), a_.end(), 0.0);
     for (int i = 0; i < n_; ++i) {
-      a_[idx(i, i)] = static_cast<double>(g.degree(i));
+      const int gi = order ? order[i] : i;
+      a_[idx(i, i)] = static_cast<double>(g.degree(gi));
       for (int j = i + 1; j < n_; ++j)
-        if (g.has_edge(i, j)) {
+        if (g.has_edge(gi, order ? order[j] : j)) {
           a_[idx(i, j)] = a_[idx(j, i)] = -1.0;
           edges_.push_back({i, j});
         }
@@ -100,6 +101,30 @@ class ExactSearch {
 
   /// Searches the k-sets; true when one is feasible (then best_set() / best_lambda() hold the optimum of size k).
   bool run(int k) {
+    first_only_ = false;
+    return search(k);
+  }
+
+  /// Searches the k-sets for any feasible one and stops at the first (then in best_mask()); false when there is
+  /// none (an exhaustive refutation).
+  bool run_first(int k) {
+    first_only_ = true;
+    return search(k);
+  }
+
+  /// S (pinned[i] != 0 for agent i in search order) is feasible: L + C Psi_S - mu* (1 - 1e-12) I positive
+  /// definite, by the same LDL^T test as the search. Uses the scratch matrix.
+  bool feasible(const std::uint8_t* pinned) {
+    for (int i = 0; i < n_; ++i)
+      for (int j = 0; j <= i; ++j)
+        w_[idx(i, j)] = a_[idx(i, j)] + (i == j ? (pinned[i] ? c_ : 0.0) - mu_feasible_ : 0.0);
+    return detail::ldl_positive_definite(w_.data(), n_);
+  }
+
+  const std::vector<std::uint8_t>& best_mask() const { return best_; }
+
+ private:
+  bool search(int k) {
     k_ = k;
     found_ = false;
     cut_ = n_;
@@ -108,6 +133,8 @@ class ExactSearch {
     if (root_viable(k)) dfs(0, 0);
     return found_;
   }
+
+ public:
 
   PinSet best_set() const {
     PinSet s;
@@ -319,6 +346,12 @@ class ExactSearch {
   // a certified lower bound on lambda_min(S): the search keeps every set that could beat it by more than the
   // tolerance and decides near-ties here, at the leaves.
   void leaf() {
+    if (first_only_) {  // any feasible k-set settles the question: stop the whole search (cut_ < every depth)
+      found_ = true;
+      best_ = s_;
+      cut_ = -1;
+      return;
+    }
     double rho = 0.0;
     // Sets not better than the incumbent by more than the tolerance change nothing (rho >= lambda_min(S)).
     const double bar = found_ ? best_lambda_ * (1.0 + detail::kRelTol) : 0.0;
@@ -434,7 +467,7 @@ class ExactSearch {
   int n_comp_ = 0;
   int k_ = 0;
   double t_ = 0.0, mu_feasible_ = 0.0, best_lambda_ = 0.0;
-  bool found_ = false;
+  bool found_ = false, first_only_ = false;
   int cut_ = 0;
   std::int64_t nodes_ = 0, eigen_solves_ = 0, certificates_ = 0;
 };
@@ -447,18 +480,104 @@ ExactSolver::ExactSolver(const RateParams& params, int max_agents) : Solver(para
     throw std::invalid_argument("ExactSolver: max_agents = " + std::to_string(max_agents) + ": expected 1..64");
 }
 
-PinningResult ExactSolver::solve(const Graph& g, std::uint64_t /*stream*/) const {
+ExactHint ExactHint::from_scores(const std::vector<double>& scores) {
+  ExactHint h;
+  h.priority.resize(scores.size());
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    if (std::isnan(scores[i]))
+      throw std::invalid_argument("ExactHint::from_scores: score of agent DG" + std::to_string(i + 1) + " is NaN");
+    h.priority[i] = static_cast<int>(i);
+  }
+  std::stable_sort(h.priority.begin(), h.priority.end(), [&](int a, int b) { return scores[a] > scores[b]; });
+  return h;
+}
+
+PinningResult ExactSolver::solve(const Graph& g, std::uint64_t /*stream*/) const { return solve_impl(g, nullptr); }
+
+PinningResult ExactSolver::solve(const Graph& g, const ExactHint& hint) const { return solve_impl(g, &hint); }
+
+namespace {
+
+// Marks the agents of `ids` in `mask` (size n, zeroed here); throws naming `field` on an id out of range or twice.
+void mark_agents(const std::vector<int>& ids, int n, const char* field, std::vector<std::uint8_t>& mask) {
+  mask.assign(static_cast<std::size_t>(n), 0);
+  for (int id : ids) {
+    if (id < 0 || id >= n)
+      throw std::invalid_argument(std::string("ExactHint: field '") + field + "': agent id " + std::to_string(id) +
+                                  " out of range 0..N-1 = 0.." + std::to_string(n - 1) + " (ids are 0-based)");
+    if (mask[id])
+      throw std::invalid_argument(std::string("ExactHint: field '") + field + "': agent id " + std::to_string(id) +
+                                  " listed twice");
+    mask[id] = 1;
+  }
+}
+
+}  // namespace
+
+PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) const {
   const int n = g.n_agents();
   if (n < 1) throw std::invalid_argument("ExactSolver: empty graph");
   if (n > max_agents_)
     throw std::invalid_argument("ExactSolver: N = " + std::to_string(n) + " exceeds max_agents = " +
                                 std::to_string(max_agents_) + " (use the GA for large graphs)");
+  thread_local std::vector<std::uint8_t> listed, inc;
+  thread_local std::vector<int> order;
+  if (hint) {  // validated before the clock starts: bad ids are the caller's error, whatever the graph
+    mark_agents(hint->priority, n, "priority", listed);
+    mark_agents(hint->incumbent, n, "incumbent", inc);
+  }
   const auto t0 = std::chrono::steady_clock::now();
   thread_local ExactSearch search;  // reused storage: no allocation per solve once warm
   search.reset(g, params_);
   PinningResult r;
   bool solved = false;
-  for (int k = search.cardinality_lower_bound(); k <= n && !solved; ++k) solved = search.run(k);
+  const int k_lb = search.cardinality_lower_bound();
+  std::int64_t extra_evals = 0;
+  if (hint && (!hint->priority.empty() || !hint->incumbent.empty())) {
+    // Warm start. An upper bound k_ub on k* comes from the incumbent (if the solver's own test finds it feasible)
+    // or else from the shortest feasible prefix of the priority order; then sizes k_ub - 1, k_ub - 2, ... are
+    // searched, in the priority order, for any feasible set, down to the first size with none (an exhaustive
+    // refutation, which by monotonicity refutes every smaller size too): that bounds k* from below, so k* is
+    // known without searching the sizes in between. Size k* itself is then searched exactly as without a hint
+    // (agents 0..N-1, the tie rule), so the set and lambda_min are the unhinted ones.
+    order.clear();
+    for (int id : hint->priority) order.push_back(id);
+    for (int i = 0; i < n; ++i)
+      if (!listed[i]) order.push_back(i);
+    int k_ub = -1;
+    if (!hint->incumbent.empty()) {
+      ++extra_evals;
+      if (search.feasible(inc.data())) k_ub = static_cast<int>(hint->incumbent.size());
+    }
+    thread_local ExactSearch ordered;
+    ordered.reset(g, params_, order.data());
+    if (k_ub < 0) {  // shortest feasible prefix of the order, by bisection (feasibility is monotone in the prefix)
+      thread_local std::vector<std::uint8_t> prefix;
+      prefix.assign(static_cast<std::size_t>(n), 0);
+      auto prefix_feasible = [&](int m) {
+        ++extra_evals;
+        for (int q = 0; q < n; ++q) prefix[q] = q < m;
+        return ordered.feasible(prefix.data());
+      };
+      if (prefix_feasible(n)) {
+        int lo = std::max(k_lb, 1) - 1, hi = n;  // prefix lo infeasible (k_lb is a lower bound), prefix hi feasible
+        while (hi - lo > 1) {
+          const int mid = (lo + hi) / 2;
+          (prefix_feasible(mid) ? hi : lo) = mid;
+        }
+        k_ub = hi;
+      }
+    }
+    if (k_ub >= 0) {
+      int k = k_ub - 1;
+      while (k >= k_lb && ordered.run_first(k)) k_ub = k--;
+      extra_evals += ordered.nodes();
+      solved = search.run(k_ub);
+      // A feasible k_ub-set exists, so the exact search at k_ub succeeds; if rounding at the feasibility boundary
+      // ever made it disagree, the unhinted path below decides.
+    }
+  }
+  for (int k = k_lb; k <= n && !solved; ++k) solved = search.run(k);
   if (solved) {
     r.pinning = search.best_set();
     r.lambda_min = search.best_lambda();
@@ -474,7 +593,7 @@ PinningResult ExactSolver::solve(const Graph& g, std::uint64_t /*stream*/) const
   }
   r.cardinality = static_cast<int>(r.pinning.size());
   r.rate = params_.control_gain * r.lambda_min;
-  r.evaluations = search.nodes() + search.eigen_solves();
+  r.evaluations = search.nodes() + search.eigen_solves() + extra_evals;
   r.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

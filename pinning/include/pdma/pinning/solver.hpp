@@ -56,6 +56,24 @@ class Solver {
   RateParams params_;
 };
 
+/// Optional warm start for ExactSolver::solve(g, hint). A hint only steers the search: the result (set,
+/// cardinality, lambda_min, feasible, optimal) is the unhinted solver's for every hint, good, bad or adversarial
+/// (docs/pinning.md, "Warm start"). All ids are 0-based agent ids (DG1 = 0), as in PinSet.
+struct ExactHint {
+  /// Agents in decreasing order of how likely they are to be pinned (e.g. a DNN's per-agent scores, highest
+  /// first): the branching order of the search for k*. May be partial or empty; agents not listed follow in
+  /// increasing id. Ids must be distinct and in 0..N-1 (else std::invalid_argument).
+  std::vector<int> priority;
+  /// A set believed feasible (rate >= rho*), e.g. a decoded prediction. Checked by the solver's own Cholesky test
+  /// first: a feasible set's cardinality bounds k* from above; an infeasible one is ignored (never trusted). Empty
+  /// = none. Ids must be distinct and in 0..N-1 (else std::invalid_argument); order does not matter.
+  PinSet incumbent;
+
+  /// A hint whose priority is the agents by decreasing score (ties: lower id first). scores[i] is agent i's score;
+  /// throws std::invalid_argument on a NaN score.
+  static ExactHint from_scores(const std::vector<double>& scores);
+};
+
 /// Exact solver: proven optimal (k*, then max lambda_min; ties within 1e-12 relative go to the lexicographically
 /// smallest agent list). Practical up to N = 20; throws std::invalid_argument above `max_agents`.
 class ExactSolver final : public Solver {
@@ -63,8 +81,12 @@ class ExactSolver final : public Solver {
   explicit ExactSolver(const RateParams& params = {}, int max_agents = 24);
   SolverKind kind() const noexcept override { return SolverKind::exact; }
   PinningResult solve(const Graph& g, std::uint64_t stream = 0) const override;
+  /// The same result as solve(g), reached with a warm start (see ExactHint). Throws std::invalid_argument when the
+  /// hint names an agent outside 0..N-1 or one twice.
+  PinningResult solve(const Graph& g, const ExactHint& hint) const;
 
  private:
+  PinningResult solve_impl(const Graph& g, const ExactHint* hint) const;
   int max_agents_;
 };
 
