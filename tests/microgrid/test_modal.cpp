@@ -2,7 +2,13 @@
 // removed explicitly, eigen-decomposition identities, participation factors, sweeps and the figure.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
 
 #include "helpers.hpp"
 #include "pdma/microgrid/modal.hpp"
@@ -139,4 +145,102 @@ TEST(MicrogridModes, PlotWritesAPng) {
   in.read(magic, 8);
   EXPECT_EQ(std::string(magic + 1, 3), "PNG");
   EXPECT_GT(std::filesystem::file_size(png), 1000u);
+}
+
+namespace {
+// The paper's communication graphs as shipped in cases/comm (1-based DG ids) -> 0-based links for Secondary.
+std::vector<std::pair<int, int>> comm_links(const std::string& name) {
+  const nlohmann::json j = pdma::io::read_json_file(std::filesystem::path(PDMA_SOURCE_DIR) / "cases" / "comm" / (name + ".json"));
+  std::vector<std::pair<int, int>> links;
+  for (const auto& e : j.at("edges")) links.emplace_back(e.at(0).get<int>() - 1, e.at(1).get<int>() - 1);
+  return links;
+}
+
+// mg38 under secondary control with the given communication links and pinned DGs (1-based ids).
+Case mg38_with(const std::string& graph, const std::vector<int>& pinned_1based) {
+  Case c = load_case(mgtest::case_path("mg38"));
+  c.secondary.links = comm_links(graph);
+  c.secondary.pinned.clear();
+  for (int k : pinned_1based) c.secondary.pinned.push_back(k - 1);
+  return c;
+}
+
+// Gc lambda_min(L + C Psi) computed here from the links (independent of pdma::pinning).
+double consensus_rate(const Case& c, double gain, double pin_gain) {
+  const int m = c.n_dgs();
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(m, m);
+  for (const auto& [u, v] : c.secondary.links) {
+    M(u, v) -= 1.0;
+    M(v, u) -= 1.0;
+    M(u, u) += 1.0;
+    M(v, v) += 1.0;
+  }
+  for (int k : c.secondary.pinned) M(k, k) += pin_gain;
+  return gain * Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(M).eigenvalues()(0);
+}
+
+bool ends_with(const std::string& s, const std::string& e) {
+  return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0;
+}
+}  // namespace
+
+TEST(MicrogridModes, Mg38VoltageConsensusModeIsGcLambdaMin) {
+  // Eq. (30) on the full model: the slowest voltage-consensus mode is a real eigenvalue at -Cv lambda_min(L + Cgv Psi)
+  // (V* = V_nl - nq Q integrates the consensus error of |vb|, which the inner loops make track V*). Checked on the
+  // paper's Case 1/Case 2 graphs and sets, and with Cv halved (the mode must move with the gain).
+  struct Run {
+    const char* graph;
+    std::vector<int> pinned;
+    double cv_scale;
+  };
+  const Run runs[] = {{"paper-ga", {1, 2, 6, 9}, 1.0},     {"paper-gb", {1, 2, 6, 9}, 1.0},
+                      {"paper-gb", {1, 2, 5, 8, 10}, 1.0}, {"paper-gb", {2, 6, 7, 8, 10}, 1.0},
+                      {"paper-gc", {3, 4, 6, 9, 10}, 1.0}, {"paper-ga", {1, 2, 6, 9}, 0.5}};
+  for (const Run& r : runs) {
+    Case c = mg38_with(r.graph, r.pinned);
+    c.secondary.Cv *= r.cv_scale;
+    const double rate = consensus_rate(c, c.secondary.Cv, c.secondary.Cgv);
+    SCOPED_TRACE(std::string(r.graph) + ", Cv = " + std::to_string(c.secondary.Cv) + ", rate " + std::to_string(rate));
+    const OperatingPoint op = operating_point(c, ControlMode::Secondary);
+    ASSERT_TRUE(op.ok());
+    const ModalAnalysis ma = analyse(op);
+    int best = -1;
+    for (int i = 0; i < ma.size(); ++i)
+      if (std::abs(ma.eigenvalues()(i).imag()) < 1e-6 &&
+          (best < 0 || std::abs(ma.eigenvalues()(i).real() + rate) < std::abs(ma.eigenvalues()(best).real() + rate)))
+        best = i;
+    ASSERT_GE(best, 0);
+    EXPECT_NEAR(-ma.eigenvalues()(best).real(), rate, 2e-3 * rate);
+    // It is a voltage mode: the set points V_nl and the filtered Q carry most of its participation.
+    double pv = 0.0;
+    for (int s = 0; s < ma.size(); ++s)
+      if (ends_with(ma.state_names()[static_cast<std::size_t>(s)], ".V_nl") ||
+          ends_with(ma.state_names()[static_cast<std::size_t>(s)], ".Q"))
+        pv += ma.participation_factors()(s, best);
+    EXPECT_GT(pv, 0.5);
+  }
+}
+
+TEST(MicrogridModes, Mg38Case2SharingModeStability) {
+  // The least-damped modes of mg38 under secondary control are power-sharing oscillations (CP loop through the
+  // angles; ~5.7-6.3 Hz), not the consensus modes above. With the paper's Psi^b = {2,6,7,8,10} on G^b (DG1 unpinned,
+  // two links) this mode is unstable at CP = 30 (docs/simulation.md); dnn's {1,2,5,8,10} and the old set keep it
+  // stable, and so does a power-sharing gain below the crossing (~0.73 x 30).
+  auto top_real = [](const Case& c) {
+    const OperatingPoint op = operating_point(c, ControlMode::Secondary);
+    EXPECT_TRUE(op.ok());
+    return analyse(op);
+  };
+  const ModalAnalysis a = top_real(mg38_with("paper-ga", {1, 2, 6, 9}));
+  EXPECT_NEAR(a.max_real_part(), -4.11, 0.05);                 // Case 1: slowest mode -4.11 +- j39.5
+  EXPECT_NEAR(std::abs(a.eigenvalues()(0).imag()), 39.5, 0.5);
+  const ModalAnalysis b = top_real(mg38_with("paper-gb", {2, 6, 7, 8, 10}));
+  EXPECT_GT(b.max_real_part(), 3.0);
+  EXPECT_NEAR(b.frequencies_hz()(0), 5.72, 0.05);
+  EXPECT_EQ(b.dominant_states(0, 1).front().first, "DG1.P");
+  EXPECT_LT(top_real(mg38_with("paper-gb", {1, 2, 5, 8, 10})).max_real_part(), -2.0);
+  EXPECT_LT(top_real(mg38_with("paper-gb", {1, 2, 6, 9})).max_real_part(), -2.0);
+  Case low_cp = mg38_with("paper-gb", {2, 6, 7, 8, 10});
+  low_cp.secondary.CP *= 0.5;
+  EXPECT_LT(top_real(low_cp).max_real_part(), -2.0);
 }
