@@ -24,8 +24,10 @@ inline std::filesystem::path case_path(const std::string& name) {
 inline nlohmann::json case_json(const std::string& name) { return pdma::io::read_json_file(case_path(name)); }
 
 inline std::filesystem::path tmp_file(const std::string& name) {
-  std::filesystem::create_directories(PDMA_TEST_TMP);
-  return std::filesystem::path(PDMA_TEST_TMP) / name;
+  // One folder per test process: ctest runs the tests of one binary in parallel processes.
+  const std::filesystem::path dir = std::filesystem::path(PDMA_TEST_TMP) / ("p" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  return dir / name;
 }
 
 /// Runs a shell command; returns its exit code and captures stdout (and stderr) into `out`.

@@ -3,6 +3,8 @@
 // Reference numbers (copied from ../shared/data/README.md, "The paper's communication graph", Gc = 30, C = 1,
 // rho* = 10): G^b with the old set {1,2,6,9}: rate 8.4387 (infeasible); optimal sets Psi^b = {2,6,7,8,10},
 // Psi^c = {3,4,6,9,10}.
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -22,8 +24,11 @@ namespace {
 
 const std::string kSrc = PDMA_SOURCE_DIR;
 const fs::path kTmp = [] {
-  fs::create_directories(PDMA_TEST_TMP);
-  return fs::path(PDMA_TEST_TMP);
+  // One folder per test process: ctest runs the tests of one binary in parallel processes (two Case 1 tests
+  // wrote the same cached run file at once).
+  const fs::path dir = fs::path(PDMA_TEST_TMP) / ("cases-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  return dir;
 }();
 
 struct CaseRun {

@@ -25,8 +25,10 @@ using ps::testing::SecondaryPlant;
 namespace {
 
 const std::string kTmp = [] {
-  std::filesystem::create_directories(PDMA_TEST_TMP);
-  return std::string(PDMA_TEST_TMP);
+  // One folder per test process: ctest runs the tests of one binary in parallel processes.
+  const std::string dir = std::string(PDMA_TEST_TMP) + "/run-" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  return dir;
 }();
 const std::string kSrc = PDMA_SOURCE_DIR;
 

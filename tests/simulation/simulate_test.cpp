@@ -31,8 +31,10 @@ namespace {
 
 const std::string kSrc = PDMA_SOURCE_DIR;
 const fs::path kTmp = [] {
-  fs::create_directories(PDMA_TEST_TMP);
-  return fs::path(PDMA_TEST_TMP);
+  // One folder per test process: ctest runs the tests of one binary in parallel processes.
+  const fs::path dir = fs::path(PDMA_TEST_TMP) / ("simulate-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  return dir;
 }();
 
 fs::path write_file(const std::string& name, const std::string& text) {
