@@ -13,6 +13,9 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
+#include "pdma/microgrid/case.hpp"
+#include "pdma/microgrid/modal.hpp"
+#include "pdma/microgrid/model.hpp"
 #include "pdma/pinning/rate.hpp"
 #include "pdma/simulation/run_file.hpp"
 #include "pdma/simulation/simulate.hpp"
@@ -96,6 +99,9 @@ TEST(Case1, EveryDgSettlesWithin1p5sAfterEachEventAndSharesPower) {
     ASSERT_TRUE(e.settling_v.has_value());
     EXPECT_LE(*e.settling_omega, 1.5);
     EXPECT_LE(*e.settling_v, 1.5);
+    // The summary's power-sharing spread is the settled one (at the end of the event window).
+    EXPECT_TRUE(e.sharing_after_settling);
+    EXPECT_LE(e.sharing_spread_rel, 0.01);
   }
 }
 
@@ -146,11 +152,13 @@ TEST(Case2, ExactRepinsToThePapersSets) {
   EXPECT_NEAR(r.data.decisions[1].effective_time, 1.52, 1e-12);  // the scenario's 20 ms decision delay
 }
 
-TEST(Case2, RecoveryWithFixedAndDnnPinningIsReported) {
-  // Issue 6 asks for a measurably slower recovery with the fixed set. On this model the frequency recovery after
-  // the load events is governed by the power filters and droops, not by the consensus rate: the settling times with
-  // fixed and dnn pinning differ by a few per cent either way (figures in docs/simulation.md). Asserted here: both
-  // recover (settle within 1.5 s) after every load event, and the rate in force is lower with fixed pinning.
+TEST(Case2, RecoveryWithFixedPinningIsNotSlowerOnThisModel) {
+  // Issue 6 expects a measurably slower recovery with the fixed set (rate 8.44 < rho*) than with dnn re-pinning
+  // (12.11). On this model it is not, and the linearisation says why: after a load step the slowest mode is a
+  // power-sharing oscillation (CP loop), not the consensus mode, and on G^b it is nearly the same for both sets
+  // (about -2.47 and -2.51 1/s; docs/simulation.md). Asserted: the rates in force differ as designed; both runs
+  // settle within 1.5 s of each load event; the modal prediction (slowest real parts within 10 % of each other) and
+  // the measured settling times after the 2.5 s load rise agree in saying "no measurable difference" (within 15 %).
   const CaseRun& f = run("case2", ps::PolicyKind::fixed);
   const CaseRun& d = run("case2", ps::PolicyKind::dnn);
   ASSERT_EQ(f.report.summary.events.size(), 5u);
@@ -163,17 +171,53 @@ TEST(Case2, RecoveryWithFixedAndDnnPinningIsReported) {
     EXPECT_LT(f.report.summary.events[e].rate_in_force, 10.0);
     EXPECT_GE(d.report.summary.events[e].rate_in_force, 10.0);
   }
+  EXPECT_GT(d.report.summary.events[2].rate_in_force / f.report.summary.events[2].rate_in_force, 1.3);
+  // Slowest mode of the full model on G^b with each set in force after 2.5 s (the dnn set as the run decided it).
+  auto slowest = [&](const std::vector<int>& set) {
+    pdma::microgrid::Case c = pdma::microgrid::load_case(kSrc + "/cases/mg38.json");
+    const auto& g = f.data.graphs[1];  // the stage after the first disruption (G^b)
+    c.secondary.links.clear();
+    for (int u = 0; u < g.n_agents(); ++u)
+      for (int v = u + 1; v < g.n_agents(); ++v)
+        if (g.has_edge(u, v)) c.secondary.links.emplace_back(u, v);
+    c.secondary.pinned = set;
+    const auto op = pdma::microgrid::operating_point(c, pdma::microgrid::ControlMode::Secondary);
+    pdma::microgrid::ModalAnalysis ma(*op.model, op.equilibrium.x);
+    ma.compute();
+    return ma.max_real_part();
+  };
+  ASSERT_EQ(f.data.graphs.size(), 3u);
+  ASSERT_EQ(f.data.graphs[1].n_edges(), 13);
+  const std::vector<int> fixed_set(f.data.decisions[0].set.begin(), f.data.decisions[0].set.end());
+  const std::vector<int> dnn_set(d.data.decisions[1].set.begin(), d.data.decisions[1].set.end());
+  const double sf = slowest(fixed_set), sd = slowest(dnn_set);
+  EXPECT_LT(sf, -1.0);
+  EXPECT_LT(sd, -1.0);
+  EXPECT_NEAR(sf / sd, 1.0, 0.1);
+  const double tf = *f.report.summary.events[2].settling_omega, td = *d.report.summary.events[2].settling_omega;
+  EXPECT_NEAR(tf / td, 1.0, 0.15);
 }
 
-TEST(Case1, MeasuredDecayRateIsReportedNextToGcLambdaMin) {
-  // Both figures are in the summary. On the full model the measured frequency-error decay after a load step is
-  // slower than Gc lambda_min (the power filters, omega_c = 31.41 rad/s, and the droops are in the loop); the
-  // assertion is only that the fit exists, is positive and below the consensus bound.
+TEST(Case1, MeasuredDecayRateIsSetByTheSharingModeNotGcLambdaMin) {
+  // Both figures are in the summary. On the full model the measured decay of ||omega - 1|| after a load step
+  // (4.70, 4.64, 4.68 1/s) is not Gc lambda_min = 10.77 1/s: the frequency error is driven by the power-sharing term
+  // and decays with the least-damped mode of the linearisation, -4.11 +- j39.5 1/s (docs/simulation.md). Asserted:
+  // the measured rate is within 20 % of that mode's decay (the log-linear fit runs over an oscillation) and well
+  // below the consensus rate; the voltage-consensus mode's agreement with Gc lambda_min is checked in
+  // tests/microgrid (MicrogridModes.Mg38VoltageConsensusModeIsGcLambdaMin, 0.2 %).
   const CaseRun& r = run("case1", ps::PolicyKind::exact);
+  const auto op = pdma::microgrid::operating_point(pdma::microgrid::load_case(kSrc + "/cases/mg38.json"),
+                                                   pdma::microgrid::ControlMode::Secondary);
+  pdma::microgrid::ModalAnalysis ma(*op.model, op.equilibrium.x);
+  ma.compute();
+  const double sigma = -ma.max_real_part();
+  ASSERT_GT(sigma, 0.0);
+  ASSERT_EQ(r.report.summary.events.size(), 3u);
   for (const auto& e : r.report.summary.events) {
     ASSERT_TRUE(e.decay_omega.ok);
-    EXPECT_GT(e.decay_omega.rate, 0.0);
-    EXPECT_LT(e.decay_omega.rate, e.rate_in_force);
+    EXPECT_NEAR(e.decay_omega.rate, sigma, 0.2 * sigma);
+    EXPECT_LT(e.decay_omega.rate, 0.6 * e.rate_in_force);
     EXPECT_NEAR(e.rate_in_force, 10.7657, 5e-4);
   }
 }
+

@@ -107,9 +107,10 @@ TEST(Summary, EventMetricsOfASyntheticRun) {
   // V settles when 4e-3 e^{-2 tau} <= 1e-3: tau = ln(4)/2 = 0.69315 s.
   ASSERT_TRUE(m.settling_v.has_value());
   EXPECT_NEAR(*m.settling_v, std::log(4.0) / 2.0, 1.1e-3);
-  // Sharing spread after omega settled: max over t >= 1 + 0.39943 of 2e-3 e^{-5 tau}.
+  // Sharing spread once settled: at the window's last sample (t = 2.999 s, tau = 1.999 s), 2e-3 e^{-5 tau}; not the
+  // larger value 2e-3 e^{-5 x 0.39943} = 2.7e-4 of the moment omega settled.
   EXPECT_TRUE(m.sharing_after_settling);
-  EXPECT_NEAR(m.sharing_spread, 2e-3 * std::exp(-5.0 * *m.settling_omega), 1e-9);
+  EXPECT_NEAR(m.sharing_spread, 2e-3 * std::exp(-5.0 * 1.999), 1e-9);
   EXPECT_NEAR(m.sharing_spread_rel, m.sharing_spread / (0.01 + 0.0 * 1e-3), 2e-5 / 0.01);
   // The rate in force at the window end and its minimum over the window.
   EXPECT_DOUBLE_EQ(m.rate_in_force, 12.5);

@@ -157,12 +157,16 @@ RunSummary summarize(const RunData& run, const SummarySettings& settings) {
     m.rate_in_force = run.rate[i1];
     m.settling_omega = settling_time(run.time, run.omega, run.meta.omega_ref, settings.omega_band, m.time, m.window_end);
     m.settling_v = settling_time(run.time, run.v, run.meta.v_ref, settings.v_band, m.time, m.window_end);
-    const double from = m.settling_omega ? m.time + *m.settling_omega : run.time[i1];
-    m.sharing_after_settling = m.settling_omega.has_value();
-    m.sharing_spread = 0.0;
-    for (Eigen::Index i = i0; i <= i1; ++i)
-      if (run.time[i] >= from) m.sharing_spread = std::max(m.sharing_spread, share.row(i).maxCoeff() - share.row(i).minCoeff());
-    const double mean = share.row(i1).cwiseAbs().sum() / std::max(1, n);
+    // Power sharing after the event has settled: the spread of mp_k P_k at the end of the window (the last sample
+    // before the next event). Measured from the moment omega settled instead, it would catch the P transient that
+    // outlasts the frequency one (on mg38 after a load step: ~18 % of the mean, against 0.02 % at the window end).
+    // The last sample strictly before the next event (whichever side of the event a sample at the event time is
+    // recorded on), or the run's last sample in the final window.
+    Eigen::Index ie = i1;
+    if (k + 1 < times.size() && ie > i0 && run.time[ie] >= m.window_end - 1e-12) --ie;
+    m.sharing_after_settling = m.settling_omega.has_value() && m.settling_v.has_value();
+    m.sharing_spread = share.row(ie).maxCoeff() - share.row(ie).minCoeff();
+    const double mean = share.row(ie).cwiseAbs().sum() / std::max(1, n);
     m.sharing_spread_rel = mean > 0.0 ? m.sharing_spread / mean : 0.0;
     m.decay_omega = fit_tail_decay(run.time, e_omega, m.time, m.window_end, settings);
     m.decay_v = fit_tail_decay(run.time, e_v, m.time, m.window_end, settings);

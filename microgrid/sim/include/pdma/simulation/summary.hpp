@@ -1,6 +1,6 @@
 // The run summary: metrics computed from the recorded series, per event window (from an event to the next one or
 // the end): frequency nadir and peak, settling times back into a band around omega_ref / V_ref, the power-sharing
-// spread max_k(mp_k P_k) - min_k(mp_k P_k) after settling, the rate in force, and the measured exponential decay
+// spread max_k(mp_k P_k) - min_k(mp_k P_k) once settled (at the end of the window), the rate in force, and the measured exponential decay
 // rate of the secondary-control error, to compare with Gc * lambda_min(L + C Psi) (eq. 30).
 #pragma once
 
@@ -60,9 +60,9 @@ struct EventMetrics {
   double v_min = 0.0, v_max = 0.0;                   ///< DG voltage extremes (p.u.)
   std::optional<double> settling_omega;  ///< s after the event; nothing if not settled by window_end
   std::optional<double> settling_v;
-  double sharing_spread = 0.0;           ///< max - min of mp*P: the largest after settling (or at window_end)
+  double sharing_spread = 0.0;           ///< max_k - min_k of mp_k*P_k at window_end (the settled sharing)
   double sharing_spread_rel = 0.0;       ///< sharing_spread / mean |mp*P| at window_end
-  bool sharing_after_settling = false;   ///< true when the spread was measured after omega settled
+  bool sharing_after_settling = false;   ///< true when omega and V had both settled by window_end
   double rate_in_force = 0.0;            ///< Gc lambda_min of the set in force at window_end (1/s)
   double rate_min = 0.0;                 ///< lowest rate in force during the window
   DecayFit decay_omega;                  ///< decay of ||omega - omega_ref||_2 over the DGs
