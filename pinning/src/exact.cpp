@@ -13,6 +13,7 @@
 // from an inverse-iteration upper bound, which is the tie rule (lexicographically smallest agent list) because sets
 // of one size are visited in lexicographic order (pin branch first).
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -59,23 +60,25 @@ class ExactSearch {
           edges_.push_back({i, j});
         }
     }
-    // Connected components (labels in order of each component's smallest agent).
+    // Connected components (labels in order of each component's smallest position), by breadth-first sweeps on
+    // neighbour bit masks (N <= 64).
+    std::uint64_t nbr[64] = {};
+    for (const Link& e : edges_) {
+      nbr[e.u] |= std::uint64_t{1} << e.v;
+      nbr[e.v] |= std::uint64_t{1} << e.u;
+    }
     n_comp_ = 0;
-    stack_.clear();
-    for (int r = 0; r < n_; ++r) {
-      if (comp_of_[r] >= 0) continue;
-      comp_of_[r] = n_comp_;
-      stack_.push_back(r);
-      while (!stack_.empty()) {
-        const int u = stack_.back();
-        stack_.pop_back();
-        const double* row = &a_[idx(u, 0)];
-        for (int v = 0; v < n_; ++v)
-          if (row[v] != 0.0 && v != u && comp_of_[v] < 0) {
-            comp_of_[v] = n_comp_;
-            stack_.push_back(v);
-          }
+    std::uint64_t open = n_ == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n_) - 1;
+    while (open) {
+      std::uint64_t comp = open & (~open + 1), frontier = comp;  // the lowest open position
+      while (frontier) {
+        std::uint64_t next = 0;
+        for (std::uint64_t f = frontier; f; f &= f - 1) next |= nbr[std::countr_zero(f)];
+        frontier = next & ~comp;
+        comp |= frontier;
       }
+      for (std::uint64_t f = comp; f; f &= f - 1) comp_of_[std::countr_zero(f)] = n_comp_;
+      open &= ~comp;
       ++n_comp_;
     }
     for (int i = 0; i < n_; ++i) comp_last_[comp_of_[i]] = i;
@@ -463,7 +466,6 @@ class ExactSearch {
   std::vector<std::uint8_t> s_, best_;
   std::vector<int> comp_last_, comp_of_, comp_pins_;
   std::vector<double> x_, y_, w_, wcol_, wd_;
-  std::vector<int> stack_;
   int n_comp_ = 0;
   int k_ = 0;
   double t_ = 0.0, mu_feasible_ = 0.0, best_lambda_ = 0.0;
