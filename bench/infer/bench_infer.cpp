@@ -4,6 +4,8 @@
 //   build-infer/bench/infer/bench_infer --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <span>
 #include <vector>
@@ -53,16 +55,25 @@ void BM_Forward(benchmark::State& state) {
 BENCHMARK(BM_Forward);
 
 
+/// Time is the mean over the 4,096 graphs; counter p50_us is the median single-decision wall time (steady clock
+/// around each call, ~30 ns of clock overhead included), the figure issue 4 asks for.
 void decide_bench(benchmark::State& state, pdma::infer::DecideOptions o) {
   pdma::infer::Decider d(model(), o);
   const auto& g = graphs();
+  std::vector<double> lat(1 << 16);
   std::size_t k = 0, feasible = 0, pins = 0;
   for (auto _ : state) {
-    const auto& r = d.decide(g[k++ & 4095]);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto& r = d.decide(g[k & 4095]);
+    lat[k & 0xffff] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++k;
     feasible += r.feasible;
     pins += r.pinning.size();
     benchmark::DoNotOptimize(&r);
   }
+  lat.resize(std::min<std::size_t>(k, lat.size()));
+  std::nth_element(lat.begin(), lat.begin() + lat.size() / 2, lat.end());
+  state.counters["p50_us"] = benchmark::Counter(lat.empty() ? 0.0 : lat[lat.size() / 2] * 1e6);
   state.counters["feasible"] = benchmark::Counter(double(feasible) / state.iterations());
   state.counters["mean_pins"] = benchmark::Counter(double(pins) / state.iterations());
 }
@@ -77,7 +88,8 @@ void BM_CertifiedDecisionSettings(benchmark::State& state) {
   o.rate_candidates = static_cast<int>(state.range(1));
   decide_bench(state, o);
 }
-BENCHMARK(BM_CertifiedDecisionSettings)->Args({0, 0})->Args({0, 4})->Args({8, 4})->Args({16, 8})->Args({48, 12});
+BENCHMARK(BM_CertifiedDecisionSettings)->Args({0, 0})->Args({0, 4})->Args({8, 4})->Args({16, 8})->Args({48, 12})
+    ->Args({128, 4})->Args({256, 12});
 
 void BM_CertifiedDecisionNoRate(benchmark::State& state) {
   pdma::infer::DecideOptions o;
@@ -93,6 +105,14 @@ void BM_CertifiedDecisionSearch(benchmark::State& state) {
   decide_bench(state, o);
 }
 BENCHMARK(BM_CertifiedDecisionSearch)->Arg(16)->Arg(64);
+
+/// Decoding::guided_exact: the exact solver warm-started with the scores and the add/drop set.
+void BM_GuidedExactDecision(benchmark::State& state) {
+  pdma::infer::DecideOptions o;
+  o.decoding = pdma::infer::Decoding::guided_exact;
+  decide_bench(state, o);
+}
+BENCHMARK(BM_GuidedExactDecision);
 
 void BM_RawDecisionNoRate(benchmark::State& state) {
   pdma::infer::DecideOptions o;
@@ -123,11 +143,18 @@ BENCHMARK(BM_BatchCertified)->Arg(64)->Arg(256);
 void BM_ExactSolver(benchmark::State& state) {
   const pdma::pinning::ExactSolver solver(model().decision());
   const auto& g = graphs();
+  std::vector<double> lat(1 << 16);
   std::size_t k = 0;
   for (auto _ : state) {
-    auto r = solver.solve(g[k++ & 4095]);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = solver.solve(g[k & 4095]);
+    lat[k & 0xffff] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++k;
     benchmark::DoNotOptimize(r.rate);
   }
+  lat.resize(std::min<std::size_t>(k, lat.size()));
+  std::nth_element(lat.begin(), lat.begin() + lat.size() / 2, lat.end());
+  state.counters["p50_us"] = benchmark::Counter(lat.empty() ? 0.0 : lat[lat.size() / 2] * 1e6);
 }
 BENCHMARK(BM_ExactSolver);
 

@@ -213,6 +213,19 @@ void Decider::find_components() noexcept {
     }
     ++n_comp_;
   }
+  count_component_bound();
+}
+
+void Decider::count_component_bound() noexcept {
+  // Component W (indicator x): lambda_min(L + C Psi_S) <= x^T (L + C Psi_S) x / |W| = C |S & W| / |W|, so W needs
+  // at least mu* |W| / C pins (and at least one); the sum over the components bounds every feasible set's size.
+  const double per_agent = shift_ / model_->decision().pinning_gain * (1.0 - 1e-9);
+  for (int k = 0; k < n_comp_; ++k) comp_next_[k] = 0;
+  for (int i = 0; i < n_; ++i) ++comp_next_[comp_[i]];
+  int bound = 0;
+  for (int k = 0; k < n_comp_; ++k)
+    bound += std::max(1, static_cast<int>(std::ceil(per_agent * static_cast<double>(comp_next_[k]))));
+  comp_bound_ = std::min(bound, n_);
 }
 
 bool Decider::hits_every_component(const std::uint8_t* mask) noexcept {
@@ -270,7 +283,7 @@ double Decider::lambda_min(const std::uint8_t* mask) {
 
 Decider::Decider(const Model& model, const DecideOptions& options, std::size_t max_batch)
     : model_(&model), options_(options), n_(model.n_agents()), d_(model.input_size()),
-      max_batch_(max_batch), evaluator_(model.n_agents(), model.decision()) {
+      max_batch_(max_batch), evaluator_(model.n_agents(), model.decision()), exact_(model.decision()) {
   if (options_.threshold >= 0.0f && !(options_.threshold > 0.0f && options_.threshold < 1.0f))
     throw std::invalid_argument("DecideOptions.threshold: expected a value in (0, 1) or < 0 for the model's, got " +
                                 std::to_string(options_.threshold));
@@ -281,6 +294,13 @@ Decider::Decider(const Model& model, const DecideOptions& options, std::size_t m
     throw std::invalid_argument("DecideOptions.search_budget: expected >= 0, got " +
                                 std::to_string(options_.search_budget));
   if (max_batch_ < 1) throw std::invalid_argument("Decider: max_batch must be >= 1");
+  if (options_.decoding == Decoding::guided_exact && n_ > 24)
+    throw std::invalid_argument("DecideOptions.decoding: guided_exact needs N <= 24 (the exact solver's limit), the "
+                                "model is for N = " + std::to_string(n_));
+  hint_.priority.reserve(n_);
+  hint_.incumbent.reserve(n_);
+  graph_ = pinning::Graph(n_);
+  empty_graph_ = pinning::Graph(n_);
   threshold_ = options_.threshold >= 0.0f ? options_.threshold : model.threshold();
   input_.resize(d_);
   scratch_.resize(model.scratch_size());
@@ -303,6 +323,7 @@ Decider::Decider(const Model& model, const DecideOptions& options, std::size_t m
   vec_w_.assign(n_, 0.0);
   comp_.assign(n_, 0);
   comp_stack_.assign(n_, 0);
+  comp_next_.assign(n_, 0);
   // Candidate subsets of the top-ranked agents, per cardinality, by rank sum (ties: the smaller bit pattern).
   search_ranks_ = std::min(n_, 12);
   subsets_.assign(search_ranks_ + 1, {});
@@ -391,6 +412,10 @@ void Decider::decode(const float* scores, Decision& out) {
   have_lambda_ = false;
   out.feasible = feasible(mask);
   if (options_.decoding == Decoding::raw) return;
+  if (options_.decoding == Decoding::guided_exact) {
+    decode_exact(out);
+    return;
+  }
 
   if (!out.feasible) {
     for (int r = 0; r < n_ && !out.feasible; ++r) {
@@ -410,10 +435,11 @@ void Decider::decode(const float* scores, Decision& out) {
   }
   find_components();
   // Cardinality search: one pin fewer than the add/drop result, then fewer still while a set is found (never below
-  // the Weyl lower bound); at each cardinality the subsets of the top-ranked agents by rank sum.
+  // the proven lower bound, so a set of that size ends it: it is optimal); at each cardinality the subsets of the
+  // top-ranked agents by rank sum.
   long long budget = options_.search_budget;
-  if (budget > 0 && count > std::max(1, n_comp_)) {
-    const int lower = std::max({1, n_comp_, eigenvalues_below(lap_.data(), n_, shift_, chol_.data())});
+  if (budget > 0 && count > component_bound()) {
+    const int lower = std::max(component_bound(), eigenvalues_below(lap_.data(), n_, shift_, chol_.data()));
     for (int c = std::min(count - 1, search_ranks_); c >= lower && budget > 0; --c) {
       bool found = false;
       for (const std::uint32_t ranks : subsets_[c]) {
@@ -465,6 +491,40 @@ void Decider::decode(const float* scores, Decision& out) {
     }
   }
   out.certified = true;
+}
+
+void Decider::decode_exact(Decision& out) {
+  std::uint8_t* mask = out.mask.data();
+  // Incumbent: the add/drop set (a feasible one bounds k* from above; the solver re-checks it, never trusts it).
+  int count = 0;
+  for (int i = 0; i < n_; ++i) count += mask[i];
+  if (!out.feasible)
+    for (int r = 0; r < n_ && !out.feasible; ++r) {
+      if (mask[order_[r]]) continue;
+      mask[order_[r]] = 1;
+      ++count;
+      out.feasible = feasible(mask);
+    }
+  if (out.feasible) drop_pass(mask, count);
+  hint_.priority.assign(order_.begin(), order_.end());
+  hint_.incumbent.clear();
+  if (out.feasible)
+    for (int i = 0; i < n_; ++i)
+      if (mask[i]) hint_.incumbent.push_back(i);
+  for (int i = 0; i < n_; ++i) trial_[i] = mask[i];
+  graph_ = empty_graph_;  // same sizes: no allocation
+  for (int i = 0; i < n_; ++i)
+    for (int j = i + 1; j < n_; ++j)
+      if (lap_[static_cast<std::size_t>(i) * n_ + j] != 0.0) graph_.add_edge(i, j);
+  const pinning::PinningResult r = exact_.solve(graph_, hint_);
+  for (int i = 0; i < n_; ++i) mask[i] = 0;
+  for (const int a : r.pinning) mask[a] = 1;
+  // The library's own certificate of the returned set (the solver's verdict is not taken on trust).
+  out.feasible = feasible(mask);
+  out.certified = out.feasible;
+  for (int i = 0; i < n_; ++i) out.repaired = out.repaired || trial_[i] != mask[i];
+  lambda_ = r.lambda_min;
+  have_lambda_ = true;
 }
 
 void Decider::finish(Decision& out) {

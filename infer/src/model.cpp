@@ -122,6 +122,7 @@ Model::Model(int n_agents, std::vector<float> mean, std::vector<float> std, std:
   }
   if (prev != n_) bad("the last layer has " + std::to_string(prev) + " outputs, expected n_agents = " + std::to_string(n_));
   if (layers_.back().activation != Activation::sigmoid) bad("the last layer's activation must be sigmoid (pin scores)");
+  pack();
   if (!training_.is_object()) bad("training must be a JSON object");
   for (std::size_t t = 0; t < test_vectors_.size(); ++t) {
     const std::string name = "test_vectors[" + std::to_string(t) + "]";
@@ -140,21 +141,112 @@ std::size_t Model::parameter_count() const noexcept {
   return n;
 }
 
-void Model::forward(const float* input, float* output, float* scratch) const noexcept {
-  float* x = scratch;
-  float* a = scratch + input_size_;
-  float* b = a + max_width_;
-  for (int i = 0; i < input_size_; ++i) x[i] = (input[i] - mean_[i]) * inv_std_[i];
-  const float* cur = x;
+namespace {
+
+/// Output block width of the packed layers: the accumulators of one block fill 8 vector registers (SSE2: 32
+/// floats, AVX: 64, AVX-512: 128), with room left for the weight loads.
+#if defined(__AVX512F__)
+constexpr int kBlock = 128;
+#elif defined(__AVX__)
+constexpr int kBlock = 64;
+#else
+constexpr int kBlock = 32;
+#endif
+
+int block_for(int out) noexcept { return out <= 8 ? 8 : out <= 16 ? 16 : kBlock; }
+
+/// One output block: acc = b + sum_t v_t w(col_t), optionally ReLU, for the non-zero inputs (values `nzv`, column
+/// offsets `nzo` = k * B, stored as floats: exact below 2^24).
+template <int B, bool Relu>
+inline void dense_block(const float* __restrict w, const float* __restrict nzv, const float* __restrict nzo, int nnz,
+                        const float* __restrict bias, float* __restrict out) noexcept {
+  // Fixed-size Eigen arrays: explicit SIMD packets, the accumulator kept in registers.
+  using Block = Eigen::Array<float, B, 1>;
+  Block acc = Eigen::Map<const Block>(bias);
+  for (int t = 0; t < nnz; ++t)
+    acc += nzv[t] * Eigen::Map<const Block>(w + static_cast<std::ptrdiff_t>(nzo[t]));
+  Eigen::Map<Block> dst(out);
+  if constexpr (Relu)
+    dst = acc.max(0.0f);
+  else
+    dst = acc;
+}
+
+template <int B>
+void dense_packed(const float* w, int in, int blocks, const float* nzv, const float* nzo, int nnz, const float* bias,
+                  bool relu, float* out) noexcept {
+  const std::size_t stride = static_cast<std::size_t>(in) * B;
+  for (int blk = 0; blk < blocks; ++blk) {
+    if (relu)
+      dense_block<B, true>(w + blk * stride, nzv, nzo, nnz, bias + blk * B, out + blk * B);
+    else
+      dense_block<B, false>(w + blk * stride, nzv, nzo, nnz, bias + blk * B, out + blk * B);
+  }
+}
+
+}  // namespace
+
+void Model::pack() {
+  packed_.clear();
+  packed_.reserve(layers_.size());
+  max_padded_ = 0;
+  max_in_ = 0;
   for (std::size_t l = 0; l < layers_.size(); ++l) {
     const DenseLayer& L = layers_[l];
-    float* dst = l + 1 == layers_.size() ? output : (cur == a ? b : a);
-    Eigen::Map<Eigen::VectorXf> y(dst, L.out);
-    y = Eigen::Map<const Eigen::VectorXf>(L.bias.data(), L.out);
-    y.noalias() += RowMatrixMap(L.weight.data(), L.out, L.in) * Eigen::Map<const Eigen::VectorXf>(cur, L.in);
-    activate(dst, static_cast<std::size_t>(L.out), L.activation);
+    PackedLayer P;
+    P.in = L.in;
+    P.out = L.out;
+    P.block = block_for(L.out);
+    P.padded = (L.out + P.block - 1) / P.block * P.block;
+    P.activation = L.activation;
+    P.w.assign(static_cast<std::size_t>(P.padded) * L.in, 0.0f);
+    P.b.assign(P.padded, 0.0f);
+    for (int o = 0; o < L.out; ++o) {
+      const int blk = o / P.block, j = o % P.block;
+      double bias = L.bias[o];
+      for (int k = 0; k < L.in; ++k) {
+        double wk = L.weight[static_cast<std::size_t>(o) * L.in + k];
+        if (l == 0) {
+          wk /= static_cast<double>(std_[k]);
+          bias -= wk * static_cast<double>(mean_[k]);
+        }
+        P.w[(static_cast<std::size_t>(blk) * L.in + k) * P.block + j] = static_cast<float>(wk);
+      }
+      P.b[o] = static_cast<float>(bias);
+    }
+    max_padded_ = std::max(max_padded_, P.padded);
+    max_in_ = std::max(max_in_, L.in);
+    packed_.push_back(std::move(P));
+  }
+}
+
+void Model::forward(const float* input, float* output, float* scratch) const noexcept {
+  float* a = scratch;
+  float* b = a + max_padded_;
+  float* nzv = b + max_padded_;
+  float* nzo = nzv + max_in_;
+  const float* cur = input;
+  for (std::size_t l = 0; l < packed_.size(); ++l) {
+    const PackedLayer& P = packed_[l];
+    // The non-zero inputs (branch-free compaction): a Laplacian has ~N + |E| of N(N+1)/2, ReLU zeros about half.
+    int nnz = 0;
+    for (int k = 0; k < P.in; ++k) {
+      nzv[nnz] = cur[k];
+      nzo[nnz] = static_cast<float>(k * P.block);
+      nnz += cur[k] != 0.0f;
+    }
+    float* dst = cur == a ? b : a;
+    const bool relu = P.activation == Activation::relu;
+    const int blocks = P.padded / P.block;
+    switch (P.block) {
+      case 8: dense_packed<8>(P.w.data(), P.in, blocks, nzv, nzo, nnz, P.b.data(), relu, dst); break;
+      case 16: dense_packed<16>(P.w.data(), P.in, blocks, nzv, nzo, nnz, P.b.data(), relu, dst); break;
+      default: dense_packed<kBlock>(P.w.data(), P.in, blocks, nzv, nzo, nnz, P.b.data(), relu, dst); break;
+    }
+    if (!relu) activate(dst, static_cast<std::size_t>(P.out), P.activation);
     cur = dst;
   }
+  for (int i = 0; i < n_; ++i) output[i] = cur[i];
 }
 
 void Model::forward_batch(const float* inputs, std::size_t count, float* outputs, float* scratch) const noexcept {

@@ -120,7 +120,9 @@ TEST(CertifiedDecoding, RateSearchKeepsTheCardinalityAndNeverLowersTheRate) {
     ASSERT_TRUE(db.feasible && db.certified);
     // The rate search keeps the cardinality, except that a winning set may lose a pin in the final drop pass.
     EXPECT_LE(db.pinning.size(), da.pinning.size());
-    if (db.pinning.size() == da.pinning.size()) EXPECT_GE(db.rate, da.rate * (1 - 1e-9));
+    if (db.pinning.size() == da.pinning.size()) {
+      EXPECT_GE(db.rate, da.rate * (1 - 1e-9));
+    }
     const double lam = pinning::lambda_min(g, db.pinning, 1.0);
     EXPECT_GE(lam, model.decision().mu_star() * (1 - 1e-9));
     EXPECT_NEAR(db.rate, model.decision().control_gain * lam, 1e-9 * model.decision().control_gain);
@@ -128,9 +130,9 @@ TEST(CertifiedDecoding, RateSearchKeepsTheCardinalityAndNeverLowersTheRate) {
 }
 
 TEST(CertifiedDecoding, ExhaustiveBudgetsReachTheExactOptimum) {
-  // With budgets covering every subset (N = 10: all ranks are searched), the cardinality search from the Weyl
-  // bound upwards and the rate search must reproduce the exact solver's optimum of (34): the same cardinality and
-  // the same rate, whatever the (untrained) network's scores.
+  // With budgets covering every subset (N = 10: all ranks are searched), the cardinality search (stopped early at
+  // the component lower bound) and the rate search must reproduce the exact solver's optimum of (34): the same
+  // cardinality and the same rate, whatever the (untrained) network's scores.
   const int n = 10;
   const Model model = test::random_model(n, {16}, 9);
   DecideOptions o;
@@ -144,6 +146,52 @@ TEST(CertifiedDecoding, ExhaustiveBudgetsReachTheExactOptimum) {
     ASSERT_TRUE(d.certified);
     EXPECT_EQ(static_cast<int>(d.pinning.size()), r.cardinality) << pinning::graph_to_json(g);
     EXPECT_NEAR(d.rate, r.rate, 1e-9 * r.rate) << pinning::graph_to_json(g);
+  }
+}
+
+TEST(GuidedExactDecoding, EqualsTheExactSolverOnRandomGraphsIncludingDisconnected) {
+  // Decoding::guided_exact hands the scores (priority) and the add/drop set (incumbent) to pinning::ExactSolver;
+  // the result must be the unhinted solver's optimum (same set, same rate), certified by the decoder's own test.
+  const int n = 10;
+  for (const std::uint64_t seed : {21u, 22u}) {
+    const Model model = test::random_model(n, {32, 16}, seed);
+    DecideOptions o;
+    o.decoding = Decoding::guided_exact;
+    Decider dec(model, o);
+    const pinning::ExactSolver exact(model.decision());
+    int infeasible = 0;
+    for (const auto& g : graph_zoo(n, 1500, 90 + seed)) {
+      const Decision& d = dec.decide(g);
+      const auto r = exact.solve(g);
+      ASSERT_EQ(d.pinning, r.pinning) << pinning::graph_to_json(g);
+      EXPECT_NEAR(d.rate, r.rate, 1e-12 * std::max(1.0, r.rate));
+      EXPECT_EQ(d.feasible, r.feasible);
+      EXPECT_EQ(d.certified, r.feasible);
+      infeasible += !r.feasible;
+      if (d.feasible) {
+        const double lam = pinning::lambda_min(g, d.pinning, model.decision().pinning_gain);
+        EXPECT_GE(lam, model.decision().mu_star() * (1 - 1e-9));
+      }
+    }
+    EXPECT_LT(infeasible, 1500);
+  }
+}
+
+TEST(GuidedExactDecoding, VectorAndBatchPathsAgreeWithTheGraphPath) {
+  const int n = 10;
+  const Model model = test::random_model(n, {24}, 31);
+  DecideOptions o;
+  o.decoding = Decoding::guided_exact;
+  Decider one(model, o), batch(model, o, 7);
+  const auto graphs = graph_zoo(n, 60, 32);
+  std::vector<Decision> out(graphs.size());
+  batch.decide_batch(std::span<const pinning::Graph>(graphs), out);
+  for (std::size_t k = 0; k < graphs.size(); ++k) {
+    std::vector<float> v(model.input_size());
+    pinning::vectorize_laplacian(graphs[k], v.data());
+    const Decision& a = one.decide(std::span<const float>(v));
+    EXPECT_EQ(a.pinning, out[k].pinning);
+    EXPECT_EQ(a.rate, out[k].rate);
   }
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <utility>
 #include <string>
 
 #include "pdma/infer/model.hpp"
@@ -121,6 +122,23 @@ TEST(ModelForward, EqualsAPlainDoubleReference) {
     m.forward(in.data(), out.data(), scratch.data());
     const auto ref = pdma::test::reference_forward(m, in);
     for (int i = 0; i < 10; ++i) EXPECT_NEAR(out[i], ref[i], 2e-6);
+  }
+}
+
+TEST(ModelForward, PackedLayersOfOddWidthsEqualThePlainReference) {
+  // Widths below one output block (3, 5), between blocks (40) and above (70): every padding path of the packed
+  // forward pass; inputs with many exact zeros (skipped) and the standardisation folded into layer 0.
+  for (const auto& [n, hidden] : std::vector<std::pair<int, std::vector<int>>>{
+           {3, {5, 40}}, {4, {70}}, {12, {9, 17, 33}}}) {
+    const Model m = pdma::test::random_model(n, hidden, 17 + n);
+    std::vector<float> in(m.input_size()), out(n), scratch(m.scratch_size());
+    pdma::pinning::Rng rng(7);
+    for (int t = 0; t < 100; ++t) {
+      for (auto& x : in) x = rng.bernoulli(0.6) ? 0.0f : static_cast<float>(std::floor(rng.uniform01() * 7) - 2);
+      m.forward(in.data(), out.data(), scratch.data());
+      const auto ref = pdma::test::reference_forward(m, in);
+      for (int i = 0; i < n; ++i) EXPECT_NEAR(out[i], ref[i], 2e-6) << "n " << n << " output " << i;
+    }
   }
 }
 

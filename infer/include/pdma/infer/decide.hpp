@@ -15,12 +15,17 @@
 #include "pdma/infer/model.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/rate.hpp"
+#include "pdma/pinning/solver.hpp"
 
 namespace pdma::infer {
 
 enum class Decoding {
-  certified,  ///< threshold, repair by score until rho* holds, drop by reverse score while it holds (the default)
-  raw,        ///< threshold only: for evaluation; may miss rho*
+  certified,     ///< threshold, repair by score until rho* holds, drop by reverse score while it holds, then the
+                 ///< score-guided searches of DecideOptions (the default)
+  raw,           ///< threshold only: for evaluation; may miss rho*
+  guided_exact,  ///< the exact solver (pinning::ExactSolver) warm-started with the scores (branching priority) and
+                 ///< the add/drop set (incumbent): the optimum of (33)-(34), identical to the unhinted solver's;
+                 ///< N <= 24. Allocates one PinSet per decision (inside pinning::ExactSolver::solve).
 };
 
 /// Settings of a Decider (validated in its constructor; std::invalid_argument names the field).
@@ -64,7 +69,7 @@ class Decider {
   const DecideOptions& options() const noexcept { return options_; }
 
   /// Decides for a graph; the reference stays valid until the next call. Throws pdma::InputError when the graph's
-  /// N differs from the model's. No heap allocation.
+  /// N differs from the model's. No heap allocation (Decoding::guided_exact: one, see there).
   const Decision& decide(const pinning::Graph& g);
   /// Decides for a vectorised Laplacian (pinning::vectorize_laplacian layout, N(N+1)/2 values). Throws
   /// pdma::InputError on a wrong length or an entry that is not the Laplacian of a simple graph. No allocation.
@@ -83,6 +88,7 @@ class Decider {
   void load_laplacian(const float* v);
   void decode(const float* scores, Decision& out);
   void finish(Decision& out);
+  void decode_exact(Decision& out);
   void size_decision(Decision& d) const;
   bool feasible(const std::uint8_t* mask) noexcept;
   bool positive_definite_at(const std::uint8_t* mask, double shift) noexcept;
@@ -92,6 +98,9 @@ class Decider {
   void rank_mask(std::uint32_t ranks, std::uint8_t* mask) const noexcept;
   bool hits_every_component(const std::uint8_t* mask) noexcept;
   void find_components() noexcept;
+  void count_component_bound() noexcept;
+  /// Lower bound on the size of every feasible set of the current graph (find_components() computes it).
+  int component_bound() const noexcept { return comp_bound_; }
 
   const Model* model_;
   DecideOptions options_;
@@ -120,6 +129,11 @@ class Decider {
   // Connected components of the current graph (labels, and the agents of each) for pruning the searches.
   std::vector<int> comp_, comp_stack_, comp_first_, comp_next_;
   int n_comp_ = 0;
+  // Decoding::guided_exact: the solver and its warm start (vectors reserved at construction).
+  pinning::ExactSolver exact_;
+  pinning::ExactHint hint_;
+  pinning::Graph graph_, empty_graph_;  // the current graph, rebuilt from the Laplacian (storage reused)
+  int comp_bound_ = 1;
   Decision decision_;
 };
 

@@ -73,8 +73,10 @@ class Model {
   std::size_t parameter_count() const noexcept;
 
   /// Floats of scratch forward() needs.
-  std::size_t scratch_size() const noexcept { return static_cast<std::size_t>(input_size_ + 2 * max_width_); }
+  std::size_t scratch_size() const noexcept { return static_cast<std::size_t>(2 * max_padded_ + 2 * max_in_); }
   /// One forward pass: `input` input_size raw values -> `output` n_agents scores. No allocation, no throw.
+  /// Uses the packed layers (see PackedLayer): zero inputs and zero ReLU outputs are skipped, so a sparse
+  /// Laplacian costs less than the dense product; equal to act(W x + b) up to float rounding.
   void forward(const float* input, float* output, float* scratch) const noexcept;
   /// Floats of scratch forward_batch() needs for `count` samples.
   std::size_t batch_scratch_size(std::size_t count) const noexcept {
@@ -93,6 +95,18 @@ class Model {
   int max_width_ = 0;
   std::vector<float> mean_, std_, inv_std_;
   std::vector<DenseLayer> layers_;
+  /// A layer stored once for the single-sample forward pass: W transposed into column blocks of `block` outputs,
+  /// w[(blk * in + k) * block + j] = W(blk * block + j, k) (zero past `out`), so that y_blk += x_k w_blk,k runs over
+  /// contiguous memory with the block's accumulators in registers. Layer 0 has the input standardisation folded
+  /// in: W' = W diag(1/std), b' = b - W' mean (computed in double), so it reads the raw (sparse) Laplacian.
+  struct PackedLayer {
+    int in = 0, out = 0, padded = 0, block = 0;
+    Activation activation = Activation::relu;
+    std::vector<float> w, b;  // b: `padded` values
+  };
+  std::vector<PackedLayer> packed_;
+  int max_padded_ = 0, max_in_ = 0;
+  void pack();
   pinning::RateParams decision_;
   float threshold_ = 0.5f;
   nlohmann::json training_;
