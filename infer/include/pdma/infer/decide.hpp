@@ -36,10 +36,12 @@ struct DecideOptions {
   /// Also compute the rate Gc * lambda_min of the decided set (a symmetric eigen-solve, the costliest step).
   bool compute_rate = true;
   /// Score-guided cardinality search after the add/drop pass: the most extra Cholesky checks spent on sets smaller
-  /// than the add/drop result, one pin fewer first, then fewer while sets are found (never below the Weyl bound:
-  /// the number of Laplacian eigenvalues below mu*); at each cardinality the subsets of the top-scored agents in
-  /// order of rank sum (0 disables it). The default meets the certified targets of issue 4 on the n10 test set
-  /// (cardinality-optimal >= 99%, rate ratio >= 0.99); 0 and 0 give the fastest decision (docs/performance.md).
+  /// than the add/drop result, one pin fewer first, then fewer while sets are found, never below the proven lower
+  /// bound max(sum over components W of ceil(mu* |W| / C), number of Laplacian eigenvalues below mu*): a set of
+  /// that size ends the search without a check (2 of 3 graphs of the n10 distribution). At each cardinality the
+  /// subsets of the top-scored agents in order of rank sum (0 disables it). The default meets the certified
+  /// targets of issue 4 on the n10 test set (cardinality-optimal >= 99%, rate ratio >= 0.99); 0 and 0 give the
+  /// fastest decision (docs/performance.md).
   int search_budget = 128;
   /// Rate search once the cardinality is settled: up to this many other sets of that cardinality, built from the
   /// top-scored agents in order of rank sum, are tested for a larger lambda_min (a Cholesky test of
