@@ -1,5 +1,5 @@
 // Pinning solvers on degraded Watts-Strogatz graphs (paper Case 1: Gc = 30, C = 1, rho* = 10).
-//   exact per graph at N = 10, 16, 20; brute force at N = 10 in the same run (the ratio exact / brute force);
+//   exact per graph at N = 10, 16, 20 (and with an optimal warm-start hint at 10, 16); brute force at N = 10 in the same run (the ratio exact / brute force);
 //   GA, greedy and degree per graph at N = 10, 30, 100 with their gap to exact where exact is known.
 // Each benchmark cycles through a fixed, seeded set of graphs; "per graph" = iteration time.
 // Run:  bench_pinning --benchmark_filter='Exact|Brute|/10$' --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
@@ -100,6 +100,31 @@ void BM_Exact(benchmark::State& state) {
   state.counters["graph_median_cpu_us"] = t[t.size() / 2];
 }
 BENCHMARK(BM_Exact)->Arg(10)->Arg(16)->Arg(20)->Unit(benchmark::kMicrosecond);
+
+// The warm start (ExactHint) at its best: the optimal set as the incumbent and its agents first in the priority
+// (what a perfect predictor would give). The answer is the unhinted one; only the search for k* is shortened.
+void BM_ExactHintOptimal(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const int count = n <= 10 ? 1000 : 200;
+  const auto& gs = graphs(n, count);
+  const auto& ex = exact_results(n, count);
+  std::vector<ExactHint> hints;
+  for (std::size_t j = 0; j < gs.size(); ++j) {
+    ExactHint h;
+    h.incumbent = ex[j].pinning;
+    h.priority = ex[j].pinning;
+    for (int q = 0; q < n; ++q)
+      if (std::find(h.priority.begin(), h.priority.end(), q) == h.priority.end()) h.priority.push_back(q);
+    hints.push_back(std::move(h));
+  }
+  const ExactSolver exact;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(exact.solve(gs[i], hints[i]).lambda_min);
+    i = (i + 1) % gs.size();
+  }
+}
+BENCHMARK(BM_ExactHintOptimal)->Arg(10)->Arg(16)->Unit(benchmark::kMicrosecond);
 
 void BM_BruteForce(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));

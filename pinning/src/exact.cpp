@@ -32,8 +32,8 @@ namespace {
 class ExactSearch {
  public:
   /// Loads a graph; storage is reused between calls (one search object per thread), so a warm solve allocates
-  /// nothing here. With `order`, search position q holds agent order[q] (a permutation of 0..N-1); without, agent q.
-  void reset(const Graph& g, const RateParams& p, const int* order = nullptr) {
+  /// nothing here.
+  void reset(const Graph& g, const RateParams& p) {
     n_ = g.n_agents();
     nn_ = static_cast<std::size_t>(n_) * n_;
     c_ = p.pinning_gain;
@@ -52,10 +52,9 @@ class ExactSearch {
     best_lambda_ = 0.0;
     std::fill(a_.begin(), a_.end(), 0.0);
     for (int i = 0; i < n_; ++i) {
-      const int gi = order ? order[i] : i;
-      a_[idx(i, i)] = static_cast<double>(g.degree(gi));
+      a_[idx(i, i)] = static_cast<double>(g.degree(i));
       for (int j = i + 1; j < n_; ++j)
-        if (g.has_edge(gi, order ? order[j] : j)) {
+        if (g.has_edge(i, j)) {
           a_[idx(i, j)] = a_[idx(j, i)] = -1.0;
           edges_.push_back({i, j});
         }
@@ -115,7 +114,7 @@ class ExactSearch {
     return search(k);
   }
 
-  /// S (pinned[i] != 0 for agent i in search order) is feasible: L + C Psi_S - mu* (1 - 1e-12) I positive
+  /// S (pinned[i] != 0 for agent i) is feasible: L + C Psi_S - mu* (1 - 1e-12) I positive
   /// definite, by the same LDL^T test as the search. Uses the scratch matrix.
   bool feasible(const std::uint8_t* pinned) {
     for (int i = 0; i < n_; ++i)
@@ -538,28 +537,29 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   if (hint && (!hint->priority.empty() || !hint->incumbent.empty())) {
     // Warm start. An upper bound k_ub on k* comes from the incumbent (if the solver's own test finds it feasible)
     // or else from the shortest feasible prefix of the priority order; then sizes k_ub - 1, k_ub - 2, ... are
-    // searched, in the priority order, for any feasible set, down to the first size with none (an exhaustive
-    // refutation, which by monotonicity refutes every smaller size too): that bounds k* from below, so k* is
-    // known without searching the sizes in between. Size k* itself is then searched exactly as without a hint
-    // (agents 0..N-1, the tie rule), so the set and lambda_min are the unhinted ones.
-    order.clear();
-    for (int id : hint->priority) order.push_back(id);
-    for (int i = 0; i < n; ++i)
-      if (!listed[i]) order.push_back(i);
+    // searched for any feasible set (the search stops at the first), down to the first size with none: that
+    // exhaustive refutation refutes every smaller size too (monotonicity), so k* is known without searching the
+    // sizes in between. These searches use the agents' own order: with the priority as the branching order the
+    // refutation took longer (N = 16, optimal agents first: 157 us against 138 us unhinted). Size k* itself is
+    // then searched exactly as without a hint (the tie rule), so the set and lambda_min are the unhinted ones.
     int k_ub = -1;
     if (!hint->incumbent.empty()) {
       ++extra_evals;
       if (search.feasible(inc.data())) k_ub = static_cast<int>(hint->incumbent.size());
     }
-    thread_local ExactSearch ordered;
-    ordered.reset(g, params_, order.data());
-    if (k_ub < 0) {  // shortest feasible prefix of the order, by bisection (feasibility is monotone in the prefix)
+    if (k_ub < 0 && !hint->priority.empty()) {
+      // Shortest feasible prefix of the priority order (unlisted agents after it, in increasing id), by
+      // bisection: feasibility is monotone along the prefixes.
+      order.clear();
+      for (int id : hint->priority) order.push_back(id);
+      for (int i = 0; i < n; ++i)
+        if (!listed[i]) order.push_back(i);
       thread_local std::vector<std::uint8_t> prefix;
-      prefix.assign(static_cast<std::size_t>(n), 0);
+      prefix.resize(static_cast<std::size_t>(n));
       auto prefix_feasible = [&](int m) {
         ++extra_evals;
-        for (int q = 0; q < n; ++q) prefix[q] = q < m;
-        return ordered.feasible(prefix.data());
+        for (int q = 0; q < n; ++q) prefix[order[q]] = q < m;
+        return search.feasible(prefix.data());
       };
       if (prefix_feasible(n)) {
         int lo = std::max(k_lb, 1) - 1, hi = n;  // prefix lo infeasible (k_lb is a lower bound), prefix hi feasible
@@ -572,8 +572,7 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     }
     if (k_ub >= 0) {
       int k = k_ub - 1;
-      while (k >= k_lb && ordered.run_first(k)) k_ub = k--;
-      extra_evals += ordered.nodes();
+      while (k >= k_lb && search.run_first(k)) k_ub = k--;
       solved = search.run(k_ub);
       // A feasible k_ub-set exists, so the exact search at k_ub succeeds; if rounding at the feasibility boundary
       // ever made it disagree, the unhinted path below decides.
