@@ -4,6 +4,7 @@
 #include <sys/utsname.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -182,6 +183,22 @@ std::string write_report(const ReportContext& c) {
       o << "| " << d << " | " << f("%.4f", num(m, "exact_set")) << " | " << f("%.4f", num(m, "cardinality_optimal"))
         << " | " << f("%.4f", num(m, "feasible")) << " | " << f("%.4f", num(m, "repaired")) << " | "
         << f("%.4f", num(m, "rate_ratio_mean")) << " | " << f("%.4f", num(m, "rate_ratio_min")) << " |\n";
+    }
+    if (const json& lm = i.value("label_margins", json::object()); lm.value("samples", 0LL) > 0) {
+      o << "\nLabel margins: how far each label's lambda_min stands above the best other set of its cardinality, "
+           "relative (median "
+        << f("%.4f", num(lm, "median")) << "; exact ties " << f("%.4f", num(lm, "exact_ties"))
+        << "). A small margin is a near-tie that the network must resolve from the Laplacian alone.\n\n"
+           "| margin | share of samples | raw exact set | certified exact set |\n| --- | --- | --- | --- |\n";
+      double lower = 0;
+      for (const json& b : lm["bins"]) {
+        const std::string range = b["margin_below"].is_null()
+                                      ? ">= " + f("%g", lower)
+                                      : "[" + f("%g", lower) + ", " + f("%g", b["margin_below"].get<double>()) + ")";
+        o << "| " << range << " | " << f("%.3f", num(b, "samples") / std::max(1.0, num(lm, "samples"))) << " | "
+          << f("%.4f", num(b, "raw_exact_set")) << " | " << f("%.4f", num(b, "certified_exact_set")) << " |\n";
+        if (!b["margin_below"].is_null()) lower = b["margin_below"].get<double>();
+      }
     }
     o << "\nLatency (wall time per decision, one thread, on this machine at the load shown above):\n\n"
          "| | samples | p50 | p99 | mean |\n| --- | --- | --- | --- | --- |\n";

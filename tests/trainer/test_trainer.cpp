@@ -1,7 +1,10 @@
 // The trainer end to end on in-memory data: learns a synthetic task, is deterministic, splits by graph, builds
-// soft targets that match a brute-force count, refuses bad configs, and writes loadable self-verifying models.
+// soft targets that match a brute-force count, refuses bad configs, writes loadable self-verifying models, and
+// measures label margins that match a brute force.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <set>
 #include <string>
@@ -45,27 +48,29 @@ TrainingData synthetic(int n, std::size_t count, std::uint64_t seed) {
   return d;
 }
 
+/// Appends g with its exact label.
+void append_exact(TrainingData& d, const pinning::Graph& g) {
+  const auto r = pinning::ExactSolver(d.params).solve(g);
+  std::vector<float> v(d.input_size());
+  pinning::vectorize_laplacian(g, v.data());
+  d.laplacian.insert(d.laplacian.end(), v.begin(), v.end());
+  std::vector<std::uint8_t> mask(d.n_agents, 0);
+  for (int a : r.pinning) mask[a] = 1;
+  d.pinning.insert(d.pinning.end(), mask.begin(), mask.end());
+  d.cardinality.push_back(static_cast<std::uint8_t>(r.cardinality));
+  d.rate.push_back(r.rate);
+  d.optimal.push_back(r.optimal);
+}
+
 /// Exactly labelled Watts-Strogatz disruption paths (the real task at small N).
 TrainingData exact_labelled(int n, int topologies, std::uint64_t seed) {
   TrainingData d;
   d.n_agents = n;
   d.name = "exact";
   pinning::Rng rng(seed);
-  const pinning::ExactSolver solver(d.params);
-  std::vector<float> v(d.input_size());
   for (int t = 0; t < topologies; ++t) {
     const auto base = pinning::connected_watts_strogatz(n, 4, 0.3, rng);
-    for (const auto& g : pinning::disruption_sequence(base, rng, true)) {
-      const auto r = solver.solve(g);
-      pinning::vectorize_laplacian(g, v.data());
-      d.laplacian.insert(d.laplacian.end(), v.begin(), v.end());
-      std::vector<std::uint8_t> mask(n, 0);
-      for (int a : r.pinning) mask[a] = 1;
-      d.pinning.insert(d.pinning.end(), mask.begin(), mask.end());
-      d.cardinality.push_back(static_cast<std::uint8_t>(r.cardinality));
-      d.rate.push_back(r.rate);
-      d.optimal.push_back(r.optimal);
-    }
+    for (const auto& g : pinning::disruption_sequence(base, rng, true)) append_exact(d, g);
   }
   return d;
 }
@@ -179,6 +184,71 @@ TEST(Trainer, ModelFileRoundTripAndHistory) {
   EXPECT_GT(rep.certified_decision.p50, 0.0);
   EXPECT_FALSE(to_text(rep).empty());
   EXPECT_EQ(to_json(rep)["certified"]["samples"], data.size());
+}
+
+TEST(Evaluate, LabelMarginsAgreeWithABruteForceAndFindSymmetricTies) {
+  TrainingData data = exact_labelled(7, 6, 9);
+  const std::size_t random_samples = data.size();
+  // Rotating the label of a cycle, or any set of a complete graph, gives the same lambda_min: exact ties.
+  pinning::Graph cycle(7), complete(7);
+  for (int i = 0; i < 7; ++i) {
+    cycle.add_edge(i, (i + 1) % 7);
+    for (int j = i + 1; j < 7; ++j) complete.add_edge(i, j);
+  }
+  append_exact(data, cycle);
+  append_exact(data, complete);
+  TrainerConfig c = small_config();
+  c.epochs = 2;
+  const TrainResult trained = train(data, c);
+  EvaluateOptions eo;
+  eo.latency_samples = 0;
+  const EvaluationReport rep = evaluate(trained.model, data, eo);
+
+  // Independent margins: a full eigen-solve of every set of the label's cardinality.
+  const int n = 7;
+  std::vector<double> margins, buf(data.input_size());
+  for (std::size_t s = 0; s < data.size(); ++s) {
+    for (int i = 0; i < data.input_size(); ++i) buf[i] = data.laplacian[s * data.input_size() + i];
+    const auto g = pinning::graph_from_laplacian_vector(buf.data(), buf.size());
+    pinning::PinSet label;
+    for (int i = 0; i < n; ++i)
+      if (data.pinning[s * n + i]) label.push_back(i);
+    const double lam = pinning::lambda_min(g, label, data.params.pinning_gain);
+    double second = -1e300;
+    for (unsigned m = 0; m < (1u << n); ++m) {
+      if (__builtin_popcount(m) != data.cardinality[s]) continue;
+      pinning::PinSet pins;
+      for (int i = 0; i < n; ++i)
+        if (m >> i & 1) pins.push_back(i);
+      if (pins != label) second = std::max(second, pinning::lambda_min(g, pins, data.params.pinning_gain));
+    }
+    margins.push_back(second > -1e300 ? (lam - second) / lam : 1.0);
+  }
+  EXPECT_LE(margins[random_samples], 1e-12);      // the cycle
+  EXPECT_LE(margins[random_samples + 1], 1e-12);  // the complete graph
+  ASSERT_EQ(rep.margins.samples, data.size());
+  std::size_t ties = 0;
+  for (double m : margins) ties += m <= 1e-12;
+  EXPECT_NEAR(rep.margins.exact_ties, double(ties) / data.size(), 1e-12);
+  std::vector<double> sorted = margins;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_NEAR(rep.margins.median, sorted[sorted.size() / 2], 1e-9);
+  std::size_t in_bins = 0, raw_exact = 0;
+  double lower = 0;
+  for (const auto& b : rep.margins.bins) {
+    std::size_t expected = 0;
+    for (double m : margins) expected += (m >= lower || lower == 0) && m < b.upper;
+    // Margins within 1e-9 of a bin edge may fall either side between the two eigen-solvers.
+    std::size_t edge = 0;
+    for (double m : margins) edge += std::abs(m - b.upper) < 1e-9 || (lower > 0 && std::abs(m - lower) < 1e-9);
+    EXPECT_LE(std::max(b.samples, expected) - std::min(b.samples, expected), edge) << "bin below " << b.upper;
+    in_bins += b.samples;
+    raw_exact += b.raw_exact;
+    lower = b.upper;
+  }
+  EXPECT_EQ(in_bins, data.size());
+  EXPECT_NEAR(double(raw_exact) / data.size(), rep.raw.exact_set, 1e-12);
+  EXPECT_EQ(to_json(rep)["label_margins"]["samples"], data.size());
 }
 
 TEST(TrainerConfig, StrictJson) {

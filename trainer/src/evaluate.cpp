@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -32,6 +33,12 @@ Latency percentiles(std::vector<double> t) {
   return l;
 }
 
+bool same_set(const infer::Decision& d, const std::uint8_t* label, int n) {
+  for (int i = 0; i < n; ++i)
+    if ((d.mask[i] != 0) != (label[i] != 0)) return false;
+  return true;
+}
+
 struct Accumulator {
   DecodingMetrics m;
   double ratio_sum = 0, ratio_opt_sum = 0;
@@ -39,8 +46,7 @@ struct Accumulator {
   double ratio_min = std::numeric_limits<double>::infinity();
 
   void add(const infer::Decision& d, const std::uint8_t* label, int k_label, double rate_label, int n) {
-    bool same = true;
-    for (int i = 0; i < n; ++i) same = same && ((d.mask[i] != 0) == (label[i] != 0));
+    const bool same = same_set(d, label, n);
     const int k = static_cast<int>(d.pinning.size());
     const bool card_opt = d.feasible && k <= k_label;
     const double ratio = rate_label > 0 ? d.rate / rate_label : 0.0;
@@ -93,6 +99,83 @@ nlohmann::json metrics_json(const DecodingMetrics& m) {
           {"cardinality_confusion", conf}};
 }
 
+// Margins of the labels among the sets of their cardinality (LabelMargins), and the exact-set accuracy of the raw
+// and certified decisions per margin bin.
+class MarginAccumulator {
+ public:
+  MarginAccumulator(int n, const pinning::RateParams& params) : n_(n), eval_(n, params), mask_(n) {
+    for (double u : {1e-3, 1e-2, 3e-2, 1e-1, std::numeric_limits<double>::infinity()}) m_.bins.push_back({u, 0, 0, 0});
+  }
+  void add(std::span<const float> laplacian, const std::uint8_t* label, int k, bool raw_exact, bool cert_exact) {
+    buf_.assign(laplacian.begin(), laplacian.end());
+    const pinning::Graph g = pinning::graph_from_laplacian_vector(buf_.data(), buf_.size());
+    eval_.set_graph(g);
+    std::uint32_t label_bits = 0;
+    for (int i = 0; i < n_; ++i) label_bits |= label[i] ? (1u << i) : 0u;
+    const double lam = eval_.lambda_min(label);
+    double second = -std::numeric_limits<double>::infinity();
+    std::size_t near = 0, feasible = 0;
+    // Every k-subset of the n agents as a bit mask, in increasing order (Gosper's hack).
+    for (std::uint32_t s = (1u << k) - 1; s < (1u << n_);) {
+      for (int i = 0; i < n_; ++i) mask_[i] = (s >> i) & 1u;
+      feasible += eval_.feasible(mask_.data());
+      if (s != label_bits) {
+        const double l = eval_.lambda_min(mask_.data());
+        second = std::max(second, l);
+        near += l >= 0.99 * lam;
+      }
+      const std::uint32_t c = s & (0u - s), r = s + c;
+      s = (((r ^ s) >> 2) / c) | r;
+    }
+    const double margin = std::isfinite(second) ? (lam - second) / lam : 1.0;
+    margins_.push_back(margin);
+    ties_ += margin <= 1e-12;
+    near_ += near;
+    feasible_ += feasible;
+    for (auto& b : m_.bins)
+      if (margin < b.upper) {
+        ++b.samples;
+        b.raw_exact += raw_exact;
+        b.certified_exact += cert_exact;
+        break;
+      }
+  }
+  LabelMargins done() {
+    m_.samples = margins_.size();
+    if (m_.samples == 0) return m_;
+    std::sort(margins_.begin(), margins_.end());
+    m_.median = margins_[margins_.size() / 2];
+    m_.exact_ties = double(ties_) / m_.samples;
+    m_.mean_sets_within_1pct = double(near_) / m_.samples;
+    m_.mean_feasible_sets = double(feasible_) / m_.samples;
+    return m_;
+  }
+
+ private:
+  int n_;
+  pinning::RateEvaluator eval_;
+  std::vector<std::uint8_t> mask_;
+  std::vector<double> buf_, margins_;
+  std::size_t ties_ = 0, near_ = 0, feasible_ = 0;
+  LabelMargins m_;
+};
+
+nlohmann::json margins_json(const LabelMargins& m) {
+  nlohmann::json bins = nlohmann::json::array();
+  double lower = 0;
+  for (const auto& b : m.bins) {
+    bins.push_back({{"margin_from", lower},
+                    {"margin_below", std::isfinite(b.upper) ? nlohmann::json(b.upper) : nlohmann::json(nullptr)},
+                    {"samples", b.samples},
+                    {"raw_exact_set", b.samples ? double(b.raw_exact) / b.samples : 0.0},
+                    {"certified_exact_set", b.samples ? double(b.certified_exact) / b.samples : 0.0}});
+    lower = b.upper;
+  }
+  return {{"samples", m.samples},          {"median", m.median},
+          {"exact_ties", m.exact_ties},    {"mean_sets_within_1pct", m.mean_sets_within_1pct},
+          {"mean_feasible_sets", m.mean_feasible_sets}, {"bins", bins}};
+}
+
 nlohmann::json latency_json(const Latency& l) {
   return {{"samples", l.samples}, {"p50_us", l.p50 * 1e6}, {"p99_us", l.p99 * 1e6}, {"mean_us", l.mean * 1e6}};
 }
@@ -126,14 +209,21 @@ EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in
   cert_opt.compute_rate = true;
   infer::Decider raw(model, raw_opt), cert(model, cert_opt);
   Accumulator acc_raw, acc_cert;
+  const bool margins = options.label_margins && n <= 12;
+  MarginAccumulator acc_margin(n, model.decision());
   for (std::size_t s = 0; s < S; ++s) {
     std::span<const float> v(data_in.laplacian.data() + s * d, d);
     const std::uint8_t* label = data_in.pinning.data() + s * n;
-    acc_raw.add(raw.decide(v), label, data_in.cardinality[s], data_in.rate[s], n);
-    acc_cert.add(cert.decide(v), label, data_in.cardinality[s], data_in.rate[s], n);
+    const infer::Decision& r = raw.decide(v);
+    const infer::Decision& c = cert.decide(v);
+    acc_raw.add(r, label, data_in.cardinality[s], data_in.rate[s], n);
+    acc_cert.add(c, label, data_in.cardinality[s], data_in.rate[s], n);
+    if (margins && data_in.optimal[s])
+      acc_margin.add(v, label, data_in.cardinality[s], same_set(r, label, n), same_set(c, label, n));
   }
   rep.raw = acc_raw.done();
   rep.certified = acc_cert.done();
+  rep.margins = acc_margin.done();
 
   const std::size_t T = std::min(options.latency_samples, S);
   if (T > 0) {
@@ -212,6 +302,7 @@ nlohmann::json to_json(const EvaluationReport& r) {
           {"n_agents", r.n_agents},
           {"raw", metrics_json(r.raw)},
           {"certified", metrics_json(r.certified)},
+          {"label_margins", margins_json(r.margins)},
           {"latency", {{"forward", latency_json(r.forward)},
                        {"certified_decision", latency_json(r.certified_decision)},
                        {"certified_decision_no_rate", latency_json(r.certified_decision_no_rate)},
@@ -268,6 +359,25 @@ std::string to_text(const EvaluationReport& r) {
   };
   confusion("raw", r.raw);
   confusion("certified", r.certified);
+  if (r.margins.samples) {
+    const auto& m = r.margins;
+    std::snprintf(line, sizeof line,
+                  "\nlabel margins over the sets of the label's cardinality (%zu samples): median %.4f, exact ties "
+                  "%.4f,\n  other sets within 1%% of the label's lambda_min %.2f on average, feasible sets %.2f\n",
+                  m.samples, m.median, m.exact_ties, m.mean_sets_within_1pct, m.mean_feasible_sets);
+    o << line << "  margin              samples   share   raw exact   certified exact\n";
+    double lower = 0;
+    for (const auto& b : m.bins) {
+      char range[40];
+      if (std::isfinite(b.upper)) std::snprintf(range, sizeof range, "[%g, %g)", lower, b.upper);
+      else std::snprintf(range, sizeof range, ">= %g", lower);
+      std::snprintf(line, sizeof line, "  %-18s %8zu  %6.3f    %8.4f    %8.4f\n", range, b.samples,
+                    double(b.samples) / m.samples, b.samples ? double(b.raw_exact) / b.samples : 0.0,
+                    b.samples ? double(b.certified_exact) / b.samples : 0.0);
+      o << line;
+      lower = b.upper;
+    }
+  }
   if (r.certified_decision.samples) {
     o << "\nlatency (one core, " << r.certified_decision.samples << " graphs)      p50 (us)   p99 (us)\n";
     auto lat = [&](const char* name, const Latency& l) {
