@@ -130,6 +130,7 @@ class MarginAccumulator {
     const double margin = std::isfinite(second) ? (lam - second) / lam : 1.0;
     margins_.push_back(margin);
     ties_ += margin <= 1e-12;
+    ties_disconnected_ += margin <= 1e-12 && !g.is_connected();
     near_ += near;
     feasible_ += feasible;
     for (auto& b : m_.bins)
@@ -146,6 +147,7 @@ class MarginAccumulator {
     std::sort(margins_.begin(), margins_.end());
     m_.median = margins_[margins_.size() / 2];
     m_.exact_ties = double(ties_) / m_.samples;
+    m_.exact_ties_disconnected = double(ties_disconnected_) / m_.samples;
     m_.mean_sets_within_1pct = double(near_) / m_.samples;
     m_.mean_feasible_sets = double(feasible_) / m_.samples;
     return m_;
@@ -156,7 +158,7 @@ class MarginAccumulator {
   pinning::RateEvaluator eval_;
   std::vector<std::uint8_t> mask_;
   std::vector<double> buf_, margins_;
-  std::size_t ties_ = 0, near_ = 0, feasible_ = 0;
+  std::size_t ties_ = 0, ties_disconnected_ = 0, near_ = 0, feasible_ = 0;
   LabelMargins m_;
 };
 
@@ -172,7 +174,8 @@ nlohmann::json margins_json(const LabelMargins& m) {
     lower = b.upper;
   }
   return {{"samples", m.samples},          {"median", m.median},
-          {"exact_ties", m.exact_ties},    {"mean_sets_within_1pct", m.mean_sets_within_1pct},
+          {"exact_ties", m.exact_ties},    {"exact_ties_disconnected", m.exact_ties_disconnected},
+          {"mean_sets_within_1pct", m.mean_sets_within_1pct},
           {"mean_feasible_sets", m.mean_feasible_sets}, {"bins", bins}};
 }
 
@@ -363,8 +366,8 @@ std::string to_text(const EvaluationReport& r) {
     const auto& m = r.margins;
     std::snprintf(line, sizeof line,
                   "\nlabel margins over the sets of the label's cardinality (%zu samples): median %.4f, exact ties "
-                  "%.4f,\n  other sets within 1%% of the label's lambda_min %.2f on average, feasible sets %.2f\n",
-                  m.samples, m.median, m.exact_ties, m.mean_sets_within_1pct, m.mean_feasible_sets);
+                  "%.4f (%.4f on disconnected graphs),\n  other sets within 1%% of the label's lambda_min %.2f on average, feasible sets %.2f\n",
+                  m.samples, m.median, m.exact_ties, m.exact_ties_disconnected, m.mean_sets_within_1pct, m.mean_feasible_sets);
     o << line << "  margin              samples   share   raw exact   certified exact\n";
     double lower = 0;
     for (const auto& b : m.bins) {

@@ -61,6 +61,7 @@ struct LabelMargins {
   std::vector<MarginBin> bins;    ///< upper edges 1e-3, 1e-2, 3e-2, 1e-1, inf
   double median = 0;              ///< median margin
   double exact_ties = 0;          ///< share of samples whose margin is <= 1e-12 (another set ties the label)
+  double exact_ties_disconnected = 0;  ///< share of samples that are exact ties on a disconnected graph
   double mean_sets_within_1pct = 0;  ///< mean number of other size-k* sets within 1% of lambda_label
   double mean_feasible_sets = 0;     ///< mean number of feasible sets of size k* (the label included)
 };
