@@ -2,11 +2,7 @@
 // uninterrupted run. SIGTERM stops after a chunk with exit 143 and the run resumes.
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <string>
@@ -15,8 +11,7 @@
 
 #include "pdma/generator/generate.hpp"
 #include "test_support.hpp"
-
-extern char** environ;
+#include "../common/process.hpp"
 
 namespace {
 
@@ -27,38 +22,17 @@ pid_t spawn_generate(const fs::path& cfg, const fs::path& out, const fs::path& l
   std::vector<std::string> args = {PDMA_EXE, "generate", "--quiet", "--threads", "2", "--config", cfg.string(),
                                    "--out", out.string()};
   if (resume) args.push_back("--resume");
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, PDMA_EXE, &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : -1;
+  return test_process::spawn(args, log, {}, test_process::Output::append);
 }
 
 std::size_t count_parts(const fs::path& out) { return generator::list_parts(out.string() + ".parts").size(); }
 
-/// Waits until at least `parts` part files exist or the child exits; returns false if it exited.
+/// Waits until at least `parts` part files exist; false if the child exited first (it is not reaped).
 bool wait_for_parts(pid_t pid, const fs::path& out, std::size_t parts) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (std::chrono::steady_clock::now() < deadline) {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return false;
-    if (count_parts(out) >= parts) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return true;
+  return test_process::wait_until(pid, [&] { return count_parts(out) >= parts; });
 }
 
-int wait_exit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+int wait_exit(pid_t pid) { return test_process::wait_for(pid).status(); }
 
 struct Reference {
   fs::path dir, cfg;

@@ -3,10 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -28,8 +25,7 @@
 #include "pdma/pipeline/config.hpp"
 #include "pdma/pipeline/stamp.hpp"
 #include "pdma/simulation/run_file.hpp"
-
-extern char** environ;
+#include "../common/process.hpp"
 
 namespace pipeline_test {
 
@@ -111,38 +107,16 @@ inline std::map<std::string, std::string> statuses(const std::string& output) {
   return m;
 }
 
+/// Starts `args` (args[0] the program) with stdout and stderr appended to `log`.
 inline pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<std::string> a = args;
-  std::vector<char*> argv;
-  for (auto& s : a) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, PDMA_EXE, &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : -1;
+  return pdma::test_process::spawn(args, log, {}, pdma::test_process::Output::append);
 }
 
-inline int wait_exit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+/// Reaps the child: its exit code, or 128 + the signal that ended it.
+inline int wait_exit(pid_t pid) { return pdma::test_process::wait_for(pid).status(); }
 
-/// Waits until `pred` holds or the child exits (false) or 120 s pass.
-template <class Pred> inline bool wait_for(pid_t pid, Pred pred) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (std::chrono::steady_clock::now() < deadline) {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return false;
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return true;
-}
+/// Waits until `pred` holds (true), or the child exits first or 120 s pass (false); the child is not reaped.
+template <class Pred> inline bool wait_for(pid_t pid, Pred pred) { return pdma::test_process::wait_until(pid, pred); }
 
 inline std::string content_hash(const fs::path& h5) { return pdma::dataset::DatasetReader(h5).content_hash(); }
 

@@ -95,7 +95,9 @@ TEST(KillPoints, SigkillAtTwelveRandomPointsThenResumeEqualsUninterruptedRun) {
         const ds::DatasetReader r(out);
         const ds::Rows got = r.read(0, r.n_samples());
         ASSERT_LE(got.size(), ref_rows.size());
-        if (r.complete()) EXPECT_EQ(got.size(), ref_rows.size());
+        if (r.complete()) {
+          EXPECT_EQ(got.size(), ref_rows.size());
+        }
         EXPECT_TRUE(std::equal(got.laplacian.begin(), got.laplacian.end(), ref_rows.laplacian.begin()));
         EXPECT_TRUE(std::equal(got.pinning.begin(), got.pinning.end(), ref_rows.pinning.begin()));
         EXPECT_TRUE(std::equal(got.rate.begin(), got.rate.end(), ref_rows.rate.begin()));
