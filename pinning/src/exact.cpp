@@ -49,6 +49,8 @@ class ExactSearch {
     mu_feasible_ = detail::feasibility_shift(p);
     for (auto* v : {&a_, &lcol_, &w_, &wcol_}) v->resize(nn_);
     t_mats_.resize(nn_ * (n_ + 1));
+    diag_.resize(nn_ + n_);
+    complete_.assign(n_ + 1, 0);
     for (auto* v : {&d_, &x_, &y_, &wd_}) v->resize(n_);
     sum_.resize(n_ + 1);
     s_.assign(n_, 0);
@@ -174,19 +176,43 @@ class ExactSearch {
 
   std::size_t idx(int i, int j) const { return static_cast<std::size_t>(i) * n_ + j; }
   double* tmat(int depth) { return t_mats_.data() + static_cast<std::size_t>(depth) * nn_; }
+  double* diag(int depth) { return diag_.data() + static_cast<std::size_t>(depth) * n_; }
+  const double* diag(int depth) const { return diag_.data() + static_cast<std::size_t>(depth) * n_; }
 
-  // T_0 = L - t I (upper triangle, row-major: row i holds column i of the symmetric matrix from the diagonal on). T_i is the Schur complement of M_S(t) after eliminating agents 0..i-1;
-  // a pin on agent j >= i only adds C to T_i(j, j), so T_i does not depend on pins of agents >= i.
+  // T_0 = L - t I. T_i is the Schur complement of M_S(t) after eliminating agents 0..i-1; a pin on agent j >= i
+  // only adds C to T_i(j, j), so T_i does not depend on pins of agents >= i. Storage: the diagonal T_i(j, j) in
+  // diag(i)[j]; the strict upper triangle row-major in tmat(i) (row j holds T_i(j, l) for l > j). A node at
+  // depth i needs only T_i's diagonal and row i (its children's tests and its own elimination); rows i+1.. are
+  // formed when the search descends from it (complete_rows), so a node whose children are all cut never pays
+  // for them.
   void set_threshold(double t) {
     t_ = t;
     double* t0 = tmat(0);
+    double* d0 = diag(0);
     for (int i = 0; i < n_; ++i) {
       const double* ai = &a_[idx(i, 0)];
       double* ri = t0 + idx(i, 0);
-      ri[i] = ai[i] - t;
+      d0[i] = ai[i] - t;
       for (int j = i + 1; j < n_; ++j) ri[j] = ai[j];
     }
+    complete_[0] = 1;
     sum_[0] = -t * n_;  // the rows of L sum to zero
+  }
+
+  // Rows i+1..N-1 of T_i from T_{i-1} (complete) and agent i-1's factor column: row r of T_i is row r of T_{i-1}
+  // minus T_{i-1}(i-1, r) times the column — the operations of a right-looking update, in the same order.
+  void complete_rows(int i) {
+    complete_[i] = 1;
+    const double* src = tmat(i - 1);
+    double* dst = tmat(i);
+    const double* col = &lcol_[idx(i - 1, 0)];
+    const double* pivot_row = src + idx(i - 1, 0);
+    for (int r = i + 1; r < n_; ++r) {
+      const double f = pivot_row[r];
+      const double* sr = src + idx(r, 0);
+      double* o = dst + idx(r, 0);
+      for (int l = r + 1; l < n_; ++l) o[l] = sr[l] - f * col[l];
+    }
   }
 
   // One right-looking LDL^T step on the upper triangle of a row-major matrix: eliminates row/column i of `src`
@@ -210,13 +236,33 @@ class ExactSearch {
   }
 
   // Eliminates agent i with pivot d > 0 (T_i(i, i), plus C when pinned): T_{i+1} = T_i - T_i(:, i) T_i(i, :) / d
-  // on rows/columns > i, keeping the LDL^T factor column of agent i. The sum of T_{i+1}'s entries follows without a
-  // pass over them: sum(T_i restricted to > i) - r^2 / d with r the off-diagonal sum of column i.
+  // on rows/columns > i, keeping the LDL^T factor column of agent i. Forms T_{i+1}'s diagonal and row i+1 only
+  // (the rest when the search descends below i+1); completes T_i first if needed. The sum of T_{i+1}'s entries
+  // follows without a pass over them: sum(T_i restricted to > i) - r^2 / d with r the off-diagonal sum of
+  // column i.
   void eliminate(int i, double d) {
-    const double* ti = tmat(i);
+    if (!complete_[i]) complete_rows(i);
+    const double* row = tmat(i) + idx(i, 0);
+    const double* di = diag(i);
+    double* dn = diag(i + 1);
+    double* col = &lcol_[idx(i, 0)];
     d_[i] = d;
-    const double r = eliminate_step(ti, tmat(i + 1), &lcol_[idx(i, 0)], i, d);
-    sum_[i + 1] = sum_[i] - ti[idx(i, i)] - 2.0 * r - r * r / d;
+    const double inv = 1.0 / d;
+    double r = 0.0;
+    for (int j = i + 1; j < n_; ++j) {
+      const double v = row[j];
+      col[j] = v * inv;
+      r += v;
+      dn[j] = di[j] - v * col[j];
+    }
+    if (i + 1 < n_) {
+      const double f = row[i + 1];
+      const double* sr = tmat(i) + idx(i + 1, 0);
+      double* o = tmat(i + 1) + idx(i + 1, 0);
+      for (int l = i + 2; l < n_; ++l) o[l] = sr[l] - f * col[l];
+      complete_[i + 1] = 0;
+    }
+    sum_[i + 1] = sum_[i] - di[i] - 2.0 * r - r * r / d;
   }
 
   // Inverse iteration at a leaf, where the LDL^T factor of M_S - t I (positive definite, t < lambda_min) is at hand,
@@ -283,7 +329,7 @@ class ExactSearch {
   int refactor_path(double t) {
     set_threshold(t);
     for (int i = 0; i < n_; ++i) {
-      const double d = tmat(i)[idx(i, i)] + (s_[i] ? c_ : 0.0);
+      const double d = diag(i)[i] + (s_[i] ? c_ : 0.0);
       if (!(d > 0.0)) return i;
       eliminate(i, d);
     }
@@ -402,27 +448,28 @@ class ExactSearch {
   //    positive.
   bool child_viable(int i, double d, int need) const {
     if (i + 1 == n_) return true;  // the child is a leaf
-    const double* ti = t_mats_.data() + static_cast<std::size_t>(i) * nn_;
+    const double* row = t_mats_.data() + static_cast<std::size_t>(i) * nn_ + idx(i, 0);
+    const double* di = diag(i);
     const double inv = 1.0 / d;
     double r = 0.0;
     int forced = 0;
     for (int j = i + 1; j < n_; ++j) {
-      const double v = ti[idx(i, j)];
+      const double v = row[j];
       r += v;
-      const double djj = ti[idx(j, j)] - v * (v * inv);
+      const double djj = di[j] - v * (v * inv);
       if (djj <= 0.0) {
         if (djj + c_ <= 0.0 || ++forced > need) return false;
       }
     }
-    return sum_[i] - ti[idx(i, i)] - 2.0 * r - r * r / d + c_ * need > 0.0;
+    return sum_[i] - di[i] - 2.0 * r - r * r / d + c_ * need > 0.0;
   }
 
   // The same conditions for T_0 = L - t I with k pins to place.
   bool root_viable(int k) const {
-    const double* t0 = t_mats_.data();
+    const double* d0 = diag(0);
     int forced = 0;
     for (int j = 0; j < n_; ++j) {
-      const double djj = t0[idx(j, j)];
+      const double djj = d0[j];
       if (djj <= 0.0) {
         if (djj + c_ <= 0.0 || ++forced > k) return false;
       }
@@ -440,24 +487,24 @@ class ExactSearch {
     }
     const int need = k_ - used;
     const int remaining = n_ - i;
-    const double* ti = tmat(i);
+    const double* di = diag(i);
     const int comp = comp_of_[i];
     // The last agent of a component without a pin must be pinned (a component without a pin has lambda = 0).
     const bool must_pin = comp_last_[comp] == i && comp_pins_[comp] == 0;
-    if (need > 0 && ti[idx(i, i)] + c_ > 0.0 && child_viable(i, ti[idx(i, i)] + c_, need - 1)) {
+    if (need > 0 && di[i] + c_ > 0.0 && child_viable(i, di[i] + c_, need - 1)) {
       s_[i] = 1;
       ++comp_pins_[comp];
-      eliminate(i, ti[idx(i, i)] + c_);
+      eliminate(i, di[i] + c_);
       dfs(i + 1, used + 1);
       --comp_pins_[comp];
       s_[i] = 0;
       if (cut_ < i) return;
       if (cut_ == i) cut_ = n_;
     }
-    // ti(i, i) may have been refactored under a raised threshold inside the subtree.
-    if (need < remaining && !must_pin && ti[idx(i, i)] > 0.0 && child_viable(i, ti[idx(i, i)], need)) {
+    // T_i may have been refactored under a raised threshold inside the subtree.
+    if (need < remaining && !must_pin && di[i] > 0.0 && child_viable(i, di[i], need)) {
       s_[i] = 0;
-      eliminate(i, ti[idx(i, i)]);
+      eliminate(i, di[i]);
       dfs(i + 1, used);
       if (cut_ == i) cut_ = n_;
     }
@@ -468,7 +515,9 @@ class ExactSearch {
   double c_ = 0.0;
   std::vector<double> a_;        // L, row-major (both triangles)
   std::vector<Link> edges_;      // links u < v (Rayleigh quotients as sums of squares)
-  std::vector<double> t_mats_;   // T_0..T_N along the current path, each N x N (upper triangle used)
+  std::vector<double> t_mats_;   // T_0..T_N along the current path, each N x N (strict upper triangle used)
+  std::vector<double> diag_;     // their diagonals, N values each
+  std::vector<std::uint8_t> complete_;  // complete_[i]: rows i+1.. of T_i formed (row i always is)
   std::vector<double> lcol_, d_; // LDL^T factor of M_S(t) along the current path: column i at lcol_[i N ..]
   std::vector<double> sum_;      // sum of all entries of T_i
   std::vector<std::uint8_t> s_, best_;
