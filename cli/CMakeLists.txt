@@ -8,3 +8,10 @@ foreach(lib pdma_pinning pdma_generator pdma_infer pdma_trainer pdma_microgrid p
   endif()
 endforeach()
 install(TARGETS pdma RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# CLI11 2.1 (Debian 12) is header-only and costs ~14 s of -O3 compile per translation unit that includes it, however
+# little of it is used: the command's files are compiled in two unity batches (one per core) instead of one by one.
+# Each subcommand file keeps its names in its own namespace pdma::cli::<file>_cmd so that the batches compile.
+option(PDMA_CLI_UNITY_BUILD "Compile the pdma command's files in two unity batches (faster builds)" ON)
+if(PDMA_CLI_UNITY_BUILD)
+  set_target_properties(pdma PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE BATCH UNITY_BUILD_BATCH_SIZE 7)
+endif()

@@ -14,7 +14,8 @@
 #include "pdma/generator/inspect.hpp"
 #include "pdma/pinning/error.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::dataset_cmd {
 
 using pdma::dataset::DatasetReader;
 
@@ -150,4 +151,4 @@ const pdma::cli::Registration reg{"dataset", [](CLI::App& app) {
   mrg->callback([a] { merge(a->inputs, a->out, a->force); });
 }};
 
-}  // namespace
+}  // namespace pdma::cli::dataset_cmd

@@ -12,7 +12,8 @@
 #include "pdma/pinning/error.hpp"
 #include "pdma/pinning/solver.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::decide_cmd {
 
 using namespace pdma::pinning;
 
@@ -136,4 +137,4 @@ const pdma::cli::Registration reg{"decide", [](CLI::App& app) {
   sub->callback([opts] { run(*opts); });
 }};
 
-}  // namespace
+}  // namespace pdma::cli::decide_cmd

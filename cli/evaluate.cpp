@@ -9,7 +9,8 @@
 #include "pdma/infer/model.hpp"
 #include "pdma/trainer/evaluate.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::evaluate_cmd {
 
 struct EvaluateArgs {
   std::string model, data;
@@ -53,4 +54,4 @@ const pdma::cli::Registration reg{"evaluate", [](CLI::App& app) {
   sub->callback([args] { run(*args); });
 }};
 
-}  // namespace
+}  // namespace pdma::cli::evaluate_cmd

@@ -12,7 +12,8 @@
 #include "command.hpp"
 #include "pdma/generator/generate.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::generate_cmd {
 
 struct GenerateArgs {
   std::string config;
@@ -106,4 +107,4 @@ const pdma::cli::Registration reg{"generate", [](CLI::App& app) {
   sub->callback([args] { run(*args); });
 }};
 
-}  // namespace
+}  // namespace pdma::cli::generate_cmd

@@ -11,7 +11,8 @@
 #include "pdma/microgrid/model.hpp"
 #include "pdma/microgrid/report.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::modes_cmd {
 
 struct Args {
   std::string case_file, mode, sweep, plot;
@@ -105,4 +106,4 @@ const pdma::cli::Registration reg{"modes", [](CLI::App& app) {
   sub->callback([args] { run(*args); });
 }};
 
-}  // namespace
+}  // namespace pdma::cli::modes_cmd

@@ -12,7 +12,8 @@
 #include "pdma/pipeline/config.hpp"
 #include "pdma/pipeline/pipeline.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::pipeline_cmd {
 
 struct PipelineArgs {
   std::string config = "cases/pipeline.json";
@@ -80,4 +81,4 @@ const pdma::cli::Registration reg{"pipeline", [](CLI::App& app) {
   });
 }};
 
-}  // namespace
+}  // namespace pdma::cli::pipeline_cmd

@@ -8,7 +8,8 @@
 #include "pdma/simulation/plot.hpp"
 #include "pdma/simulation/run_file.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::plot_cmd {
 const pdma::cli::Registration reg{"plot", [](CLI::App& app) {
   auto* sub = app.add_subcommand("plot", "Draw Fig. 7 and Fig. 6 of a run file as PNG (needs gnuplot)");
   auto run = std::make_shared<std::string>();
@@ -23,4 +24,4 @@ const pdma::cli::Registration reg{"plot", [](CLI::App& app) {
       std::cout << f.string() << '\n';
   });
 }};
-}  // namespace
+}  // namespace pdma::cli::plot_cmd

@@ -7,7 +7,8 @@
 #include "pdma/microgrid/power_flow.hpp"
 #include "pdma/microgrid/report.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::powerflow_cmd {
 
 struct Args {
   std::string case_file;
@@ -50,4 +51,4 @@ const pdma::cli::Registration reg{"powerflow", [](CLI::App& app) {
   sub->callback([args] { run(*args); });
 }};
 
-}  // namespace
+}  // namespace pdma::cli::powerflow_cmd

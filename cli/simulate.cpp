@@ -13,7 +13,8 @@
 #include "pdma/pinning/error.hpp"
 #include "pdma/simulation/simulate.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::simulate_cmd {
 
 namespace fs = std::filesystem;
 namespace sim = pdma::simulation;
@@ -141,4 +142,4 @@ const pdma::cli::Registration reg{"simulate", [](CLI::App& app) {
   sub->callback([a] { run(*a); });
 }};
 
-}  // namespace
+}  // namespace pdma::cli::simulate_cmd

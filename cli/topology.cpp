@@ -11,7 +11,8 @@
 #include "pdma/pinning/error.hpp"
 #include "pdma/pinning/topology.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::topology_cmd {
 
 using namespace pdma::pinning;
 
@@ -122,4 +123,4 @@ const pdma::cli::Registration reg{"topology", [](CLI::App& app) {
   });
 }};
 
-}  // namespace
+}  // namespace pdma::cli::topology_cmd

@@ -14,7 +14,8 @@
 #include "pdma/pinning/error.hpp"
 #include "pdma/trainer/trainer.hpp"
 
-namespace {
+// A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
+namespace pdma::cli::train_cmd {
 
 struct TrainArgs {
   std::string data, config, out;
@@ -113,4 +114,4 @@ const pdma::cli::Registration reg{"train", [](CLI::App& app) {
   sub->callback([args] { run(*args); });
 }};
 
-}  // namespace
+}  // namespace pdma::cli::train_cmd
