@@ -344,10 +344,9 @@ class ExactSearch {
       const double yq = y[q];
       for (int i = q + 1; i < n_; ++i) y[i] -= c[i] * yq;
     }
-    for (int i = 0; i < n_; ++i) y[i] /= d[i];
-    for (int i = n_ - 1; i >= 0; --i) {
+    for (int i = n_ - 1; i >= 0; --i) {  // the division by the pivot, then the back substitution
       const double* c = lc + idx(i, 0);
-      double v = y[i];
+      double v = y[i] / d[i];
       for (int q = i + 1; q < n_; ++q) v -= c[q] * y[q];
       y[i] = v;
     }
