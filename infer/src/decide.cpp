@@ -13,6 +13,8 @@
 
 #include "pdma/pinning/error.hpp"
 
+
+
 namespace pdma::infer {
 namespace {
 
@@ -22,8 +24,12 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// Positive-definiteness of A = L + C Psi - shift I by a right-looking LDL^T elimination without square roots;
-/// `lap` is the N x N Laplacian, row-major. Stops at the first non-positive pivot. NN > 0: N fixed at compile time.
+template <int NN>
+bool ldlt_factor(const double* a, int n_runtime, double shift, double* f) noexcept;
+
+/// Positive-definiteness of A = L + C Psi - shift I by an LDL^T elimination without square roots (ldlt_factor,
+/// in place in `work`); `lap` is the N x N Laplacian, row-major. Stops at the first non-positive pivot. NN > 0: N
+/// fixed at compile time.
 template <int NN>
 bool positive_definite(const double* lap, const std::uint8_t* pinned, int n_runtime, double c, double shift,
                        double* work) noexcept {
@@ -31,19 +37,9 @@ bool positive_definite(const double* lap, const std::uint8_t* pinned, int n_runt
   double* a = work;
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < i; ++j) a[i * n + j] = lap[i * n + j];
-    a[i * n + i] = lap[i * n + i] + (pinned[i] ? c : 0.0) - shift;
+    a[i * n + i] = lap[i * n + i] + (pinned[i] ? c : 0.0);
   }
-  for (int i = 0; i < n; ++i) {
-    const double d = a[i * n + i];
-    if (!(d > 0.0)) return false;
-    const double inv = 1.0 / d;
-    for (int j = i + 1; j < n; ++j) {
-      const double f = a[j * n + i] * inv;
-      if (f == 0.0) continue;  // Laplacians are sparse: many eliminations are no-ops
-      for (int l = i + 1; l <= j; ++l) a[j * n + l] -= f * a[l * n + i];
-    }
-  }
-  return true;
+  return ldlt_factor<NN>(a, n, shift, a);
 }
 
 /// Number of eigenvalues of the Laplacian below `shift` (Sylvester's law of inertia on the LDL^T factorisation of
@@ -70,25 +66,48 @@ int eigenvalues_below(const double* lap, int n, double shift, double* a) noexcep
 
 /// LDL^T of A - shift I (A symmetric, row-major, lower triangle read) without pivoting into `f`: D on the
 /// diagonal, the unit lower factor below it. False at the first non-positive pivot (A - shift I not positive
-/// definite). NN > 0: N fixed at compile time.
+/// definite). Left-looking by rows (row k from the rows above it: w_kj = L_kj D_j = a_kj - sum_{t<j} w_kt L_jt,
+/// D_k = a_kk - shift - sum_{t<k} w_kt L_kt): branch-free inner products. NN > 0: N fixed at compile time.
 template <int NN>
 bool ldlt_factor(const double* a, int n_runtime, double shift, double* f) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < i; ++j) f[i * n + j] = a[i * n + j];
-    f[i * n + i] = a[i * n + i] - shift;
-  }
-  for (int i = 0; i < n; ++i) {
-    const double d = f[i * n + i];
-    if (!(d > 0.0)) return false;
-    const double inv = 1.0 / d;
-    for (int j = i + 1; j < n; ++j) {
-      const double m = f[j * n + i] * inv;
-      if (m == 0.0) continue;
-      for (int l = i + 1; l <= j; ++l) f[j * n + l] -= m * f[l * n + i];
+  if constexpr (NN == 0) {
+    // Any N: right-looking, the same pivots.
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < i; ++j) f[i * n + j] = a[i * n + j];
+      f[i * n + i] = a[i * n + i] - shift;
     }
-    for (int j = i + 1; j < n; ++j) f[j * n + i] *= inv;
+    for (int i = 0; i < n; ++i) {
+      const double d = f[i * n + i];
+      if (!(d > 0.0)) return false;
+      const double inv = 1.0 / d;
+      for (int j = i + 1; j < n; ++j) {
+        const double m = f[j * n + i] * inv;
+        if (m == 0.0) continue;
+        for (int l = i + 1; l <= j; ++l) f[j * n + l] -= m * f[l * n + i];
+      }
+      for (int j = i + 1; j < n; ++j) f[j * n + i] *= inv;
+    }
+    return true;
   }
+  double w[NN > 0 ? NN : 1];
+  for (int k = 0; k < n; ++k) {
+    const double* ak = a + k * n;
+    double* fk = f + k * n;
+    double d = ak[k] - shift;
+    for (int j = 0; j < k; ++j) {
+      const double* fj = f + j * n;
+      double x = ak[j];
+      for (int t = 0; t < j; ++t) x -= w[t] * fj[t];
+      w[j] = x;
+      const double l = x * fj[j];  // fj[j] holds 1 / D_j until the end
+      fk[j] = l;
+      d -= x * l;
+    }
+    if (!(d > 0.0)) return false;
+    fk[k] = 1.0 / d;
+  }
+  for (int k = 0; k < n; ++k) f[k * n + k] = 1.0 / f[k * n + k];
   return true;
 }
 
@@ -114,7 +133,9 @@ void ldlt_solve(const double* f, int n_runtime, double* x) noexcept {
 /// rq (>= lambda_min) and the residual r = |A u - rq u| follow from the solve without a product with A (A u =
 /// sigma u + u_prev / |w|). [rq - r, rq + r] holds an eigenvalue, so the shift is raised to rq - 2 r whenever
 /// A - (rq - 2 r) I still factors (a certified lower bound), which makes the convergence superlinear. Stops at
-/// r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), returning rq; returns NaN when 60 steps do not get there.
+/// r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), or earlier at the bracket certificate: once r <= 1e-6 max(1, rq)
+/// a factorisation of A - (rq - tol) I is tried, and if it succeeds lambda_min lies in (rq - tol, rq]; returns rq.
+/// NaN when 60 steps do not get there.
 template <int NN>
 double inverse_iteration(const double* a, int n_runtime, double lower, double* fa, double* fb, double* u,
                          double* w) noexcept {
@@ -151,7 +172,13 @@ double inverse_iteration(const double* a, int n_runtime, double lower, double* f
     const double rq = sigma + c * inv;
     const double r = std::sqrt(rr) * inv;
     for (int i = 0; i < n; ++i) u[i] = w[i];
-    if (r <= 1e-11 * std::max(1.0, std::abs(rq))) return rq;
+    const double tol = 1e-11 * std::max(1.0, std::abs(rq));
+    if (r <= tol) return rq;
+    // Bracket: rq >= lambda_min always; once r is small the Rayleigh quotient is accurate to ~r^2 / gap, so
+    // A - (rq - tol) I usually factors, proving lambda_min > rq - tol: rq is then within tol as well.
+    if (r <= 1e-6 * std::max(1.0, std::abs(rq))) {
+      if (ldlt_factor<NN>(a, n, rq - tol, fb)) return rq;
+    }
     const double trial = rq - 2.0 * r;
     if (trial > sigma && ldlt_factor<NN>(a, n, trial, fb)) {
       sigma = trial;
@@ -159,6 +186,39 @@ double inverse_iteration(const double* a, int n_runtime, double lower, double* f
     }
   }
   return std::numeric_limits<double>::quiet_NaN();
+}
+
+/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written) from the LDL^T `f` of
+/// A - shift I (ldlt_factor): the columns of X = L^{-1} are stored as the rows of `x` (x[j][i] = X_ij, i >= j,
+/// so every inner product runs over contiguous memory), then B_ij = sum_{k >= max(i, j)} X_ki X_kj / D_k.
+/// False when A - shift I is not positive definite. `x` and `y` are N x N scratch.
+template <int NN>
+bool inverse_spd(const double* a, int n_runtime, double shift, double* f, double* x, double* y, double* b) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  if (!ldlt_factor<NN>(a, n, shift, f)) return false;
+  for (int j = 0; j < n; ++j) {
+    double* xj = x + j * n;
+    double* yj = y + j * n;
+    xj[j] = 1.0;
+    for (int i = j + 1; i < n; ++i) {
+      const double* fi = f + i * n;
+      double s = -fi[j];
+      for (int k = j + 1; k < i; ++k) s -= fi[k] * xj[k];
+      xj[i] = s;
+    }
+    for (int k = j; k < n; ++k) yj[k] = xj[k] / f[k * n + k];  // X_kj / D_k
+  }
+  for (int i = 0; i < n; ++i) {
+    const double* xi = x + i * n;
+    for (int j = 0; j <= i; ++j) {
+      const double* yj = y + j * n;
+      double s = 0.0;
+      for (int k = i; k < n; ++k) s += xi[k] * yj[k];
+      b[i * n + j] = s;
+      b[j * n + i] = s;
+    }
+  }
+  return true;
 }
 
 }  // namespace
@@ -324,6 +384,15 @@ Decider::Decider(const Model& model, const DecideOptions& options, std::size_t m
   comp_.assign(n_, 0);
   comp_stack_.assign(n_, 0);
   comp_next_.assign(n_, 0);
+  comp_ranks_.assign(n_, 0u);
+  lapc_.assign(amat_.size(), 0.0);
+  binv_.assign(amat_.size(), 0.0);
+  xinv_.assign(amat_.size(), 0.0);
+  sfac_.assign(amat_.size(), 0.0);
+  swk_.assign(amat_.size(), 0.0);
+  spiv_.assign(n_, 0.0);
+  fac_u_.assign(n_, -1);
+  list_u_.assign(n_ + 1, 0);
   // Candidate subsets of the top-ranked agents, per cardinality, by rank sum (ties: the smaller bit pattern).
   search_ranks_ = std::min(n_, 12);
   subsets_.assign(search_ranks_ + 1, {});
@@ -402,21 +471,32 @@ void Decider::decode(const float* scores, Decision& out) {
     order_[j] = i;
   }
   std::uint8_t* mask = out.mask.data();
-  int count = 0;
-  for (int i = 0; i < n_; ++i) {
-    mask[i] = scores[i] >= threshold_ ? 1 : 0;
-    count += mask[i];
-  }
+  for (int i = 0; i < n_; ++i) mask[i] = scores[i] >= threshold_ ? 1 : 0;
   out.repaired = false;
   out.certified = false;
   have_lambda_ = false;
+  if (options_.decoding == Decoding::certified && options_.schur_tests) {
+    if (decode_fast(out)) return;
+    // The fast tests could not be used or their result failed the final certificate: the reference decoder.
+    for (int i = 0; i < n_; ++i) mask[i] = scores[i] >= threshold_ ? 1 : 0;
+    out.repaired = false;
+    have_lambda_ = false;
+  }
   out.feasible = feasible(mask);
   if (options_.decoding == Decoding::raw) return;
   if (options_.decoding == Decoding::guided_exact) {
     decode_exact(out);
     return;
   }
+  decode_reference(out);
+}
 
+/// Certified decoding with every verdict an N x N LDL^T test (feasible()): the definition decode_fast() follows,
+/// used when decode_fast() cannot finish. Expects out.mask = the thresholded set and out.feasible its verdict.
+void Decider::decode_reference(Decision& out) {
+  std::uint8_t* mask = out.mask.data();
+  int count = 0;
+  for (int i = 0; i < n_; ++i) count += mask[i];
   if (!out.feasible) {
     for (int r = 0; r < n_ && !out.feasible; ++r) {
       const int a = order_[r];
@@ -491,6 +571,188 @@ void Decider::decode(const float* scores, Decision& out) {
     }
   }
   out.certified = true;
+}
+
+bool Decider::load_inverse(double shift) noexcept {
+  fac_len_ = 0;
+  fac_fail_ = false;
+  inv_shift_ = shift;
+  return n_ == 10 ? inverse_spd<10>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data())
+                  : inverse_spd<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
+}
+
+int Decider::factor_unpinned(const int* d, int m) noexcept {
+  // G = I - C B_UU, U = d[0..m): left-looking LDL^T, row k from rows < k (w_kj = L_kj D_j). The rows of the
+  // previous call's leading agents that agree with d are kept.
+  const int n = n_;
+  const double c = model_->decision().pinning_gain;
+  int p = 0;
+  while (p < fac_len_ && p < m && fac_u_[p] == d[p]) ++p;
+  // The previous call failed at row fac_len_ with agent fac_u_[fac_len_]: the same leading agents fail again.
+  if (p == fac_len_ && p < m && fac_fail_ && fac_u_[p] == d[p]) return p;
+  fac_fail_ = false;
+  const double* b = binv_.data();
+  double* lf = sfac_.data();
+  double* wf = swk_.data();
+  double* piv = spiv_.data();
+  for (int k = p; k < m; ++k) {
+    const int e = d[k];
+    const double* brow = b + static_cast<std::size_t>(e) * n;
+    double* lk = lf + static_cast<std::size_t>(k) * n;
+    double* wk = wf + static_cast<std::size_t>(k) * n;
+    double dk = 1.0 - c * brow[e];
+    for (int j = 0; j < k; ++j) {
+      const double* lj = lf + static_cast<std::size_t>(j) * n;
+      double w = -c * brow[d[j]];
+      for (int t = 0; t < j; ++t) w -= wk[t] * lj[t];
+      wk[j] = w;
+      lk[j] = w * piv[j];
+      dk -= w * lk[j];
+    }
+    fac_u_[k] = e;
+    if (!(dk > 0.0)) {
+      fac_len_ = k;
+      fac_fail_ = true;
+      return k;
+    }
+    piv[k] = 1.0 / dk;
+  }
+  fac_len_ = m;
+  return m;
+}
+
+int Decider::unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept {
+  // Lowest score first: the agents that stay unpinned across the candidates lead, so their LDL^T rows are shared.
+  int m = 0;
+  for (int r = n_ - 1; r >= 0; --r)
+    if (r >= search_ranks_ || !((ranks >> r) & 1u)) d[m++] = order_[r];
+  return m;
+}
+
+bool Decider::fast_drop_pass(std::uint8_t* mask, int& count) noexcept {
+  int m = 0;
+  for (int r = n_ - 1; r >= 0; --r)
+    if (!mask[order_[r]]) list_u_[m++] = order_[r];
+  if (factor_unpinned(list_u_.data(), m) != m) return false;  // not feasible by the fast test: nothing to drop
+  bool dropped = false;
+  for (int r = n_ - 1; r >= 0; --r) {
+    const int a = order_[r];
+    if (!mask[a] || count == 1) continue;
+    list_u_[m] = a;
+    if (factor_unpinned(list_u_.data(), m + 1) == m + 1) {
+      mask[a] = 0;
+      ++m;
+      --count;
+      dropped = true;
+    }
+  }
+  return dropped;
+}
+
+/// Certified decoding (the same steps and candidates as decode_reference()) with the Schur-complement tests of
+/// factor_unpinned(); the returned set is then certified by the N x N LDL^T test. False when the fast tests
+/// cannot be used (C <= the shift) or the certificate fails: the caller then runs decode_reference().
+bool Decider::decode_fast(Decision& out) {
+  const int n = n_;
+  const double c = model_->decision().pinning_gain;
+  if (!(shift_ < c)) return false;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const std::size_t ij = static_cast<std::size_t>(i) * n + j;
+      lapc_[ij] = lap_[ij] + (i == j ? c : 0.0);
+    }
+  if (!load_inverse(shift_)) return false;
+  std::uint8_t* mask = out.mask.data();
+  // Add pass: U0 (unpinned at the threshold) lowest score first; its longest positive definite leading run is
+  // what remains unpinned after pinning the unpinned agents in score order until rho* holds.
+  int m = 0;
+  for (int r = n - 1; r >= 0; --r)
+    if (!mask[order_[r]]) list_u_[m++] = order_[r];
+  const int k = factor_unpinned(list_u_.data(), m);
+  if (k < m) {
+    for (int t = k; t < m; ++t) mask[list_u_[t]] = 1;
+    out.repaired = true;
+  }
+  int count = n - k;
+  if (fast_drop_pass(mask, count)) out.repaired = true;
+  if (options_.search_budget > 0 || options_.rate_candidates > 0) {
+    find_components();
+    for (int q = 0; q < n_comp_; ++q) comp_ranks_[q] = 0;
+    for (int r = 0; r < search_ranks_; ++r) comp_ranks_[comp_[order_[r]]] |= 1u << r;
+    const auto hits = [this](std::uint32_t ranks) {
+      for (int q = 0; q < n_comp_; ++q)
+        if ((ranks & comp_ranks_[q]) == 0) return false;
+      return true;
+    };
+    long long budget = options_.search_budget;
+    if (budget > 0 && count > component_bound()) {
+      const int lower = std::max(component_bound(), eigenvalues_below(lap_.data(), n, shift_, chol_.data()));
+      for (int cc = std::min(count - 1, search_ranks_); cc >= lower && budget > 0; --cc) {
+        bool found = false;
+        std::uint32_t hit = 0;
+        for (const std::uint32_t ranks : subsets_[cc]) {
+          if (budget <= 0) break;
+          if (!hits(ranks)) continue;
+          --budget;
+          const int mu = unpinned_of_ranks(ranks, list_u_.data());
+          if (factor_unpinned(list_u_.data(), mu) == mu) {
+            found = true;
+            hit = ranks;
+            break;
+          }
+        }
+        if (!found) break;
+        rank_mask(hit, mask);
+        count = cc;
+        out.repaired = true;
+      }
+    }
+    if (options_.rate_candidates > 0 && count < n) {
+      lambda_ = lambda_min_from(mask, shift_);
+      have_lambda_ = true;
+      for (int i = 0; i < n; ++i) best_[i] = mask[i];
+      bool changed = false;
+      if (count <= search_ranks_) {
+        std::uint32_t own = 0;
+        bool outside = false;
+        for (int r = 0; r < n; ++r)
+          if (mask[order_[r]]) {
+            if (r < search_ranks_) own |= 1u << r;
+            else outside = true;
+          }
+        double s = lambda_ + 1e-12 * std::max(1.0, lambda_);
+        if (!(s < c) || !load_inverse(s)) return false;
+        int tested = 0;
+        for (const std::uint32_t ranks : subsets_[count]) {
+          if (tested >= options_.rate_candidates) break;
+          if ((ranks == own && !outside) || !hits(ranks)) continue;
+          ++tested;
+          const int mu = unpinned_of_ranks(ranks, list_u_.data());
+          if (factor_unpinned(list_u_.data(), mu) != mu) continue;
+          rank_mask(ranks, trial_.data());
+          const double lam = lambda_min_from(trial_.data(), s);
+          if (lam > lambda_) {
+            lambda_ = lam;
+            for (int i = 0; i < n; ++i) best_[i] = trial_[i];
+            changed = true;
+            s = lambda_ + 1e-12 * std::max(1.0, lambda_);
+            if (!(s < c) || !load_inverse(s)) return false;
+          }
+        }
+      }
+      if (changed) {
+        for (int i = 0; i < n; ++i) mask[i] = best_[i];
+        out.repaired = true;
+        if (!load_inverse(shift_)) return false;
+        if (fast_drop_pass(mask, count)) have_lambda_ = false;  // a smaller set: lambda recomputed in finish()
+      }
+    }
+  }
+  // The certificate of the returned set: the N x N LDL^T test of L + C Psi - mu* I.
+  out.feasible = feasible(mask);
+  if (!out.feasible) return false;
+  out.certified = true;
+  return true;
 }
 
 void Decider::decode_exact(Decision& out) {

@@ -2,9 +2,11 @@
 // than 10,000 random graphs including disconnected ones; local minimality; raw decoding; errors; batches; threads.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <span>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "pdma/infer/decide.hpp"
@@ -126,6 +128,37 @@ TEST(CertifiedDecoding, RateSearchKeepsTheCardinalityAndNeverLowersTheRate) {
     const double lam = pinning::lambda_min(g, db.pinning, 1.0);
     EXPECT_GE(lam, model.decision().mu_star() * (1 - 1e-9));
     EXPECT_NEAR(db.rate, model.decision().control_gain * lam, 1e-9 * model.decision().control_gain);
+  }
+}
+
+TEST(CertifiedDecoding, SchurTestsGiveTheDecisionsOfTheNByNTests) {
+  // decode_fast (Schur complements on the unpinned agents) against the reference path (an N x N LDL^T per test):
+  // the same sets, verdicts and rates, at N = 10 (fixed-size kernels) and N = 7, 13 (run-time size), with the
+  // thresholds too low and too high, the default budgets, exhaustive budgets and the searches off.
+  for (const int n : {10, 7, 13}) {
+    const Model model = test::random_model(n, {24}, 40 + n);
+    std::size_t compared = 0, searched = 0;
+    for (const float thr : {0.2f, 0.5f, 0.8f})
+      for (const auto& [budget, rates] : {std::pair{128, 12}, std::pair{4096, 4096}, std::pair{0, 0}}) {
+        DecideOptions fast, ref;
+        fast.threshold = ref.threshold = thr;
+        fast.search_budget = ref.search_budget = budget;
+        fast.rate_candidates = ref.rate_candidates = rates;
+        ref.schur_tests = false;
+        Decider a(model, fast), b(model, ref);
+        for (const auto& g : graph_zoo(n, n == 10 ? 1500 : 300, 900 + n)) {
+          const Decision& da = a.decide(g);
+          const Decision& db = b.decide(g);
+          ASSERT_EQ(da.pinning, db.pinning) << "n " << n << " threshold " << thr << " budget " << budget;
+          EXPECT_EQ(da.feasible, db.feasible);
+          EXPECT_EQ(da.certified, db.certified);
+          EXPECT_EQ(da.repaired, db.repaired);
+          EXPECT_NEAR(da.rate, db.rate, 1e-9 * std::max(1.0, std::abs(db.rate)));
+          ++compared;
+          searched += budget > 0 && da.repaired;
+        }
+      }
+    EXPECT_GT(searched, compared / 10) << "n " << n;
   }
 }
 

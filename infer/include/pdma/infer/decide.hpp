@@ -48,6 +48,12 @@ struct DecideOptions {
   /// L + C Psi - lambda_best I each; an eigen-solve only when one wins); the fastest is kept (0 disables it).
   /// Raises the rate towards the optimum of (34).
   int rate_candidates = 12;
+  /// Certified decoding: the add, drop and search tests as Schur complements on the unpinned agents U (S meets
+  /// rho* iff I - C B_UU is positive definite, B = (L + (C - mu*) I)^{-1} computed once per graph and shift; a
+  /// |U| x |U| LDL^T, its leading rows shared by consecutive candidates) instead of an N x N LDL^T each. The
+  /// returned set is certified by the N x N LDL^T test either way (on failure the reference path reruns). false:
+  /// every test N x N (the reference path; same decisions up to verdicts within rounding of the threshold).
+  bool schur_tests = true;
 };
 
 /// One decision. Vectors are sized at construction of the Decider; decide() only overwrites them.
@@ -89,6 +95,12 @@ class Decider {
   void check_vector(const float* v) const;
   void load_laplacian(const float* v);
   void decode(const float* scores, Decision& out);
+  void decode_reference(Decision& out);
+  bool decode_fast(Decision& out);
+  bool load_inverse(double shift) noexcept;
+  int factor_unpinned(const int* d, int m) noexcept;
+  int unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept;
+  bool fast_drop_pass(std::uint8_t* mask, int& count) noexcept;
   void finish(Decision& out);
   void decode_exact(Decision& out);
   void size_decision(Decision& d) const;
@@ -136,6 +148,17 @@ class Decider {
   pinning::ExactHint hint_;
   pinning::Graph graph_, empty_graph_;  // the current graph, rebuilt from the Laplacian (storage reused)
   int comp_bound_ = 1;
+  // Fast feasibility tests (decode_fast): B = (L + (C - s) I)^{-1} at the shift `inv_shift_`; a set S is
+  // feasible at s iff I - C B_UU is positive definite, U the unpinned agents (Haynsworth inertia additivity), a
+  // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
+  // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
+  // pivots' inverses in `spiv_`).
+  std::vector<double> lapc_, binv_, xinv_, sfac_, swk_, spiv_;
+  std::vector<int> fac_u_, list_u_;
+  int fac_len_ = 0;
+  bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
+  double inv_shift_ = 0.0;
+  std::vector<std::uint32_t> comp_ranks_;  // per component: the ranks of its agents, as a bit mask
   Decision decision_;
 };
 
