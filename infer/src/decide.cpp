@@ -720,8 +720,11 @@ bool Decider::decode_fast(Decision& out) {
             if (r < search_ranks_) own |= 1u << r;
             else outside = true;
           }
-        double s = lambda_ + 1e-12 * std::max(1.0, lambda_);
-        if (!(s < c) || !load_inverse(s)) return false;
+        // B at the incumbent's shift s0 only: a candidate that fails there fails at every later (higher) shift;
+        // once a candidate has won, one that passes at s0 is tested at the current shift by the N x N LDL^T.
+        const double s0 = lambda_ + 1e-12 * std::max(1.0, lambda_);
+        double s = s0;
+        if (!(s0 < c) || !load_inverse(s0)) return false;
         int tested = 0;
         for (const std::uint32_t ranks : subsets_[count]) {
           if (tested >= options_.rate_candidates) break;
@@ -730,13 +733,13 @@ bool Decider::decode_fast(Decision& out) {
           const int mu = unpinned_of_ranks(ranks, list_u_.data());
           if (factor_unpinned(list_u_.data(), mu) != mu) continue;
           rank_mask(ranks, trial_.data());
+          if (s > s0 && !positive_definite_at(trial_.data(), s)) continue;
           const double lam = lambda_min_from(trial_.data(), s);
           if (lam > lambda_) {
             lambda_ = lam;
             for (int i = 0; i < n; ++i) best_[i] = trial_[i];
             changed = true;
             s = lambda_ + 1e-12 * std::max(1.0, lambda_);
-            if (!(s < c) || !load_inverse(s)) return false;
           }
         }
       }
