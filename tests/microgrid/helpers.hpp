@@ -25,7 +25,9 @@ inline nlohmann::json case_json(const std::string& name) { return pdma::io::read
 
 inline std::filesystem::path tmp_file(const std::string& name) {
   // One folder per test process: ctest runs the tests of one binary in parallel processes.
-  const std::filesystem::path dir = std::filesystem::path(PDMA_TEST_TMP) / ("p" + std::to_string(getpid()));
+  std::string folder = "p";  // appended, not "p" + ...: GCC 12 warns falsely (-Wrestrict) on the latter
+  folder += std::to_string(getpid());
+  const std::filesystem::path dir = std::filesystem::path(PDMA_TEST_TMP) / folder;
   std::filesystem::create_directories(dir);
   return dir / name;
 }

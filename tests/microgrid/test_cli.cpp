@@ -6,12 +6,7 @@
 #include "helpers.hpp"
 
 namespace {
-std::string exe() {
-  std::string quoted = "'";  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "'" + PDMA_EXE + "'"
-  quoted += PDMA_EXE;
-  quoted += "'";
-  return quoted;
-}
+std::string exe() { return std::string("'") + PDMA_EXE + "'"; }
 
 std::string write_case(const nlohmann::json& j, const std::string& name) {
   const auto p = mgtest::tmp_file(name);
