@@ -92,6 +92,8 @@ class ExactSearch {
       ++n_comp_;
     }
     for (int i = 0; i < n_; ++i) comp_last_[comp_of_[i]] = i;
+    for (int i = 0; i < n_; ++i)  // the strict upper triangle of T_0 = L - t I
+      for (int j = i + 1; j < n_; ++j) tmat(0)[idx(i, j)] = a_[idx(i, j)];
   }
 
   int n_components() const { return n_comp_; }
@@ -185,16 +187,11 @@ class ExactSearch {
   // depth i needs only T_i's diagonal and row i (its children's tests and its own elimination); rows i+1.. are
   // formed when the search descends from it (complete_rows), so a node whose children are all cut never pays
   // for them.
+  // T_0's off-diagonal part is L's whatever t (written once per graph, in reset()).
   void set_threshold(double t) {
     t_ = t;
-    double* t0 = tmat(0);
     double* d0 = diag(0);
-    for (int i = 0; i < n_; ++i) {
-      const double* ai = &a_[idx(i, 0)];
-      double* ri = t0 + idx(i, 0);
-      d0[i] = ai[i] - t;
-      for (int j = i + 1; j < n_; ++j) ri[j] = ai[j];
-    }
+    for (int i = 0; i < n_; ++i) d0[i] = a_[idx(i, i)] - t;
     complete_[0] = 1;
     sum_[0] = -t * n_;  // the rows of L sum to zero
   }
