@@ -12,7 +12,6 @@
 #include <fstream>
 #include <functional>
 #include <map>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -98,12 +97,28 @@ inline std::string pipeline_args(const fs::path& cfg, const fs::path& out, const
   return "pipeline --config " + cfg.string() + " --out " + out.string() + " " + extra;
 }
 
-/// The step lines "[i/n] NAME  up to date|running (...)" of a pipeline's output, as NAME -> status.
+/// The step lines "[i/n] NAME  up to date|running (...)" of a pipeline's output, as NAME -> status. (Parsed by
+/// hand: std::regex draws GCC 12 -Wmaybe-uninitialized false positives.)
 inline std::map<std::string, std::string> statuses(const std::string& output) {
   std::map<std::string, std::string> m;
-  const std::regex line(R"(\[\d+/\d+\] (\S+)\s+(up to date|running \(([^)]*)\)))");
-  for (auto it = std::sregex_iterator(output.begin(), output.end(), line); it != std::sregex_iterator(); ++it)
-    m[(*it)[1]] = (*it)[2] == "up to date" ? "up to date" : "running: " + (*it)[3].str();
+  std::istringstream lines(output);
+  for (std::string l; std::getline(lines, l);) {
+    const auto open = l.find('[');
+    const auto slash = l.find('/', open);
+    const auto close = l.find("] ", slash);
+    if (open == std::string::npos || slash == std::string::npos || close == std::string::npos) continue;
+    const auto digits = [&](std::size_t a, std::size_t b) {
+      return b > a && l.find_first_not_of("0123456789", a) >= b;
+    };
+    if (!digits(open + 1, slash) || !digits(slash + 1, close)) continue;
+    std::istringstream rest(l.substr(close + 2));
+    std::string name, tail;
+    rest >> name >> std::ws;
+    std::getline(rest, tail);
+    if (tail.rfind("up to date", 0) == 0) m[name] = "up to date";
+    else if (tail.rfind("running (", 0) == 0 && tail.find(')') != std::string::npos)
+      m[name] = "running: " + tail.substr(9, tail.find(')') - 9);
+  }
   return m;
 }
 
