@@ -448,16 +448,17 @@ class ExactSearch {
     const double* di = diag(i);
     const double inv = 1.0 / d;
     double r = 0.0;
+    for (int j = i + 1; j < n_; ++j) r += row[j];
+    if (!(sum_[i] - di[i] - 2.0 * r - r * r / d + c_ * need > 0.0)) return false;
     int forced = 0;
     for (int j = i + 1; j < n_; ++j) {
       const double v = row[j];
-      r += v;
       const double djj = di[j] - v * (v * inv);
       if (djj <= 0.0) {
         if (djj + c_ <= 0.0 || ++forced > need) return false;
       }
     }
-    return sum_[i] - di[i] - 2.0 * r - r * r / d + c_ * need > 0.0;
+    return true;
   }
 
   // The same conditions for T_0 = L - t I with k pins to place.
