@@ -24,12 +24,8 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-template <int NN>
-bool ldlt_factor(const double* a, int n_runtime, double shift, double* f) noexcept;
-
-/// Positive-definiteness of A = L + C Psi - shift I by an LDL^T elimination without square roots (ldlt_factor,
-/// in place in `work`); `lap` is the N x N Laplacian, row-major. Stops at the first non-positive pivot. NN > 0: N
-/// fixed at compile time.
+/// Positive-definiteness of A = L + C Psi - shift I by a right-looking LDL^T elimination without square roots;
+/// `lap` is the N x N Laplacian, row-major. Stops at the first non-positive pivot. NN > 0: N fixed at compile time.
 template <int NN>
 bool positive_definite(const double* lap, const std::uint8_t* pinned, int n_runtime, double c, double shift,
                        double* work) noexcept {
@@ -37,9 +33,19 @@ bool positive_definite(const double* lap, const std::uint8_t* pinned, int n_runt
   double* a = work;
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < i; ++j) a[i * n + j] = lap[i * n + j];
-    a[i * n + i] = lap[i * n + i] + (pinned[i] ? c : 0.0);
+    a[i * n + i] = lap[i * n + i] + (pinned[i] ? c : 0.0) - shift;
   }
-  return ldlt_factor<NN>(a, n, shift, a);
+  for (int i = 0; i < n; ++i) {
+    const double d = a[i * n + i];
+    if (!(d > 0.0)) return false;
+    const double inv = 1.0 / d;
+    for (int j = i + 1; j < n; ++j) {
+      const double f = a[j * n + i] * inv;
+      if (f == 0.0) continue;  // Laplacians are sparse: many eliminations are no-ops
+      for (int l = i + 1; l <= j; ++l) a[j * n + l] -= f * a[l * n + i];
+    }
+  }
+  return true;
 }
 
 /// Number of eigenvalues of the Laplacian below `shift` (Sylvester's law of inertia on the LDL^T factorisation of
@@ -66,48 +72,26 @@ int eigenvalues_below(const double* lap, int n, double shift, double* a) noexcep
 
 /// LDL^T of A - shift I (A symmetric, row-major, lower triangle read) without pivoting into `f`: D on the
 /// diagonal, the unit lower factor below it. False at the first non-positive pivot (A - shift I not positive
-/// definite). Left-looking by rows (row k from the rows above it: w_kj = L_kj D_j = a_kj - sum_{t<j} w_kt L_jt,
-/// D_k = a_kk - shift - sum_{t<k} w_kt L_kt): branch-free inner products. NN > 0: N fixed at compile time.
+/// definite). Right-looking; zero multipliers skipped (a left-looking variant with branch-free inner products ran
+/// fewer instructions but was slower: its row recurrences are latency-bound). NN > 0: N fixed at compile time.
 template <int NN>
 bool ldlt_factor(const double* a, int n_runtime, double shift, double* f) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
-  if constexpr (NN == 0) {
-    // Any N: right-looking, the same pivots.
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j < i; ++j) f[i * n + j] = a[i * n + j];
-      f[i * n + i] = a[i * n + i] - shift;
-    }
-    for (int i = 0; i < n; ++i) {
-      const double d = f[i * n + i];
-      if (!(d > 0.0)) return false;
-      const double inv = 1.0 / d;
-      for (int j = i + 1; j < n; ++j) {
-        const double m = f[j * n + i] * inv;
-        if (m == 0.0) continue;
-        for (int l = i + 1; l <= j; ++l) f[j * n + l] -= m * f[l * n + i];
-      }
-      for (int j = i + 1; j < n; ++j) f[j * n + i] *= inv;
-    }
-    return true;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < i; ++j) f[i * n + j] = a[i * n + j];
+    f[i * n + i] = a[i * n + i] - shift;
   }
-  double w[NN > 0 ? NN : 1];
-  for (int k = 0; k < n; ++k) {
-    const double* ak = a + k * n;
-    double* fk = f + k * n;
-    double d = ak[k] - shift;
-    for (int j = 0; j < k; ++j) {
-      const double* fj = f + j * n;
-      double x = ak[j];
-      for (int t = 0; t < j; ++t) x -= w[t] * fj[t];
-      w[j] = x;
-      const double l = x * fj[j];  // fj[j] holds 1 / D_j until the end
-      fk[j] = l;
-      d -= x * l;
-    }
+  for (int i = 0; i < n; ++i) {
+    const double d = f[i * n + i];
     if (!(d > 0.0)) return false;
-    fk[k] = 1.0 / d;
+    const double inv = 1.0 / d;
+    for (int j = i + 1; j < n; ++j) {
+      const double m = f[j * n + i] * inv;
+      if (m == 0.0) continue;
+      for (int l = i + 1; l <= j; ++l) f[j * n + l] -= m * f[l * n + i];
+    }
+    for (int j = i + 1; j < n; ++j) f[j * n + i] *= inv;
   }
-  for (int k = 0; k < n; ++k) f[k * n + k] = 1.0 / f[k * n + k];
   return true;
 }
 
@@ -577,6 +561,12 @@ bool Decider::load_inverse(double shift) noexcept {
   fac_len_ = 0;
   fac_fail_ = false;
   inv_shift_ = shift;
+  const double c = model_->decision().pinning_gain;
+  for (int i = 0; i < n_; ++i)
+    for (int j = 0; j <= i; ++j) {
+      const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
+      lapc_[ij] = lap_[ij] + (i == j ? c : 0.0);
+    }
   return n_ == 10 ? inverse_spd<10>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data())
                   : inverse_spd<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
 }
@@ -629,52 +619,32 @@ int Decider::unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept {
   return m;
 }
 
-bool Decider::fast_drop_pass(std::uint8_t* mask, int& count) noexcept {
-  int m = 0;
-  for (int r = n_ - 1; r >= 0; --r)
-    if (!mask[order_[r]]) list_u_[m++] = order_[r];
-  if (factor_unpinned(list_u_.data(), m) != m) return false;  // not feasible by the fast test: nothing to drop
-  bool dropped = false;
-  for (int r = n_ - 1; r >= 0; --r) {
-    const int a = order_[r];
-    if (!mask[a] || count == 1) continue;
-    list_u_[m] = a;
-    if (factor_unpinned(list_u_.data(), m + 1) == m + 1) {
-      mask[a] = 0;
-      ++m;
-      --count;
-      dropped = true;
-    }
-  }
-  return dropped;
-}
-
-/// Certified decoding (the same steps and candidates as decode_reference()) with the Schur-complement tests of
-/// factor_unpinned(); the returned set is then certified by the N x N LDL^T test. False when the fast tests
-/// cannot be used (C <= the shift) or the certificate fails: the caller then runs decode_reference().
+/// Certified decoding (the same steps and candidates as decode_reference()): the add and drop passes by N x N
+/// LDL^T tests, the cardinality and rate searches (dozens of tests) by the Schur-complement tests of
+/// factor_unpinned(); a set a Schur test chose is then certified by the N x N LDL^T test. False when the fast
+/// tests cannot be used (C <= the shift) or that certificate fails: the caller then runs decode_reference().
 bool Decider::decode_fast(Decision& out) {
   const int n = n_;
   const double c = model_->decision().pinning_gain;
   if (!(shift_ < c)) return false;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) {
-      const std::size_t ij = static_cast<std::size_t>(i) * n + j;
-      lapc_[ij] = lap_[ij] + (i == j ? c : 0.0);
-    }
-  if (!load_inverse(shift_)) return false;
   std::uint8_t* mask = out.mask.data();
-  // Add pass: U0 (unpinned at the threshold) lowest score first; its longest positive definite leading run is
-  // what remains unpinned after pinning the unpinned agents in score order until rho* holds.
-  int m = 0;
-  for (int r = n - 1; r >= 0; --r)
-    if (!mask[order_[r]]) list_u_[m++] = order_[r];
-  const int k = factor_unpinned(list_u_.data(), m);
-  if (k < m) {
-    for (int t = k; t < m; ++t) mask[list_u_[t]] = 1;
-    out.repaired = true;
+  // Add and drop passes: a handful of tests, the N x N LDL^T each (cheaper than computing B for them).
+  out.feasible = feasible(mask);
+  int count = 0;
+  for (int i = 0; i < n; ++i) count += mask[i];
+  if (!out.feasible) {
+    for (int r = 0; r < n && !out.feasible; ++r) {
+      const int a = order_[r];
+      if (mask[a]) continue;
+      mask[a] = 1;
+      ++count;
+      out.repaired = true;
+      out.feasible = feasible(mask);
+    }
+    if (!out.feasible) return false;
   }
-  int count = n - k;
-  if (fast_drop_pass(mask, count)) out.repaired = true;
+  if (drop_pass(mask, count)) out.repaired = true;
+  bool schur_used = false;  // a set chosen by a Schur test: certified by the N x N test at the end
   if (options_.search_budget > 0 || options_.rate_candidates > 0) {
     find_components();
     for (int q = 0; q < n_comp_; ++q) comp_ranks_[q] = 0;
@@ -686,6 +656,7 @@ bool Decider::decode_fast(Decision& out) {
     };
     long long budget = options_.search_budget;
     if (budget > 0 && count > component_bound()) {
+      if (!load_inverse(shift_)) return false;
       const int lower = std::max(component_bound(), eigenvalues_below(lap_.data(), n, shift_, chol_.data()));
       for (int cc = std::min(count - 1, search_ranks_); cc >= lower && budget > 0; --cc) {
         bool found = false;
@@ -705,6 +676,7 @@ bool Decider::decode_fast(Decision& out) {
         rank_mask(hit, mask);
         count = cc;
         out.repaired = true;
+        schur_used = true;
       }
     }
     if (options_.rate_candidates > 0 && count < n) {
@@ -746,14 +718,16 @@ bool Decider::decode_fast(Decision& out) {
       if (changed) {
         for (int i = 0; i < n; ++i) mask[i] = best_[i];
         out.repaired = true;
-        if (!load_inverse(shift_)) return false;
-        if (fast_drop_pass(mask, count)) have_lambda_ = false;  // a smaller set: lambda recomputed in finish()
+        schur_used = true;
+        if (drop_pass(mask, count)) have_lambda_ = false;  // a smaller set: lambda recomputed in finish()
       }
     }
   }
-  // The certificate of the returned set: the N x N LDL^T test of L + C Psi - mu* I.
-  out.feasible = feasible(mask);
-  if (!out.feasible) return false;
+  // The certificate of the returned set: the N x N LDL^T test of L + C Psi - mu* I (the add/drop set has had it).
+  if (schur_used) {
+    out.feasible = feasible(mask);
+    if (!out.feasible) return false;
+  }
   out.certified = true;
   return true;
 }

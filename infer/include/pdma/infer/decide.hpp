@@ -48,11 +48,11 @@ struct DecideOptions {
   /// L + C Psi - lambda_best I each; an eigen-solve only when one wins); the fastest is kept (0 disables it).
   /// Raises the rate towards the optimum of (34).
   int rate_candidates = 12;
-  /// Certified decoding: the add, drop and search tests as Schur complements on the unpinned agents U (S meets
-  /// rho* iff I - C B_UU is positive definite, B = (L + (C - mu*) I)^{-1} computed once per graph and shift; a
-  /// |U| x |U| LDL^T, its leading rows shared by consecutive candidates) instead of an N x N LDL^T each. The
-  /// returned set is certified by the N x N LDL^T test either way (on failure the reference path reruns). false:
-  /// every test N x N (the reference path; same decisions up to verdicts within rounding of the threshold).
+  /// Certified decoding: the tests of the cardinality and rate searches as Schur complements on the unpinned
+  /// agents U (S passes at shift s iff I - C B_UU is positive definite, B = (L + (C - s) I)^{-1} computed once per
+  /// graph and shift; a |U| x |U| LDL^T whose leading rows consecutive candidates share) instead of an N x N
+  /// LDL^T each. The returned set is certified by the N x N LDL^T test either way (on failure the reference path
+  /// reruns). false: every test N x N (the reference path; the same decisions, up to verdicts within rounding).
   bool schur_tests = true;
 };
 
@@ -100,7 +100,6 @@ class Decider {
   bool load_inverse(double shift) noexcept;
   int factor_unpinned(const int* d, int m) noexcept;
   int unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept;
-  bool fast_drop_pass(std::uint8_t* mask, int& count) noexcept;
   void finish(Decision& out);
   void decode_exact(Decision& out);
   void size_decision(Decision& d) const;
