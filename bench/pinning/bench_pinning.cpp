@@ -101,6 +101,21 @@ void BM_Exact(benchmark::State& state) {
 }
 BENCHMARK(BM_Exact)->Arg(10)->Arg(16)->Arg(20)->Unit(benchmark::kMicrosecond);
 
+// One pass over the 1,000 N = 10 (200 N = 16) graphs in a single iteration: a fixed amount of work, for
+// instruction counts that do not depend on the timing or the machine's load, e.g.
+//   valgrind --tool=callgrind --toggle-collect='pdma::pinning::ExactSolver::solve_impl*' bench_pinning
+//     --benchmark_filter='BM_ExactPass/10/'   (per_graph: wall seconds per graph of the pass)
+void BM_ExactPass(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto& gs = graphs(n, n <= 10 ? 1000 : 200);
+  const ExactSolver exact;
+  for (auto _ : state)
+    for (const Graph& g : gs) benchmark::DoNotOptimize(exact.solve(g).lambda_min);
+  state.counters["per_graph"] =
+      benchmark::Counter(static_cast<double>(gs.size()), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_ExactPass)->Arg(10)->Arg(16)->Iterations(1)->Unit(benchmark::kMillisecond);
+
 // The warm start (ExactHint) at its best: the optimal set as the incumbent and its agents first in the priority
 // (what a perfect predictor would give). The answer is the unhinted one; only the search for k* is shortened.
 void BM_ExactHintOptimal(benchmark::State& state) {
