@@ -27,9 +27,9 @@
 
 // No auto-vectorisation in this file. Its loops run over the trailing agents of a row (1-19 at N <= 20, ~3 on
 // average at N = 10), and GCC's -O3 vectorised versions (alias checks, peeling, epilogue) cost more than they save:
-// callgrind on the 1,000 N = 10 benchmark graphs counted 129.2 M instructions vectorised, 102.7 M without, and the
-// interleaved timing gave 0.83-0.95 of the time (docs/performance.md). Floating-point results are unchanged (no
-// reassociation either way).
+// callgrind on the 1,000 N = 10 benchmark graphs counted 136.0 M instructions vectorised, 109.8 M without (Release,
+// -fPIC as the library is built; docs/performance.md). Floating-point results are unchanged (no reassociation
+// either way).
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC optimize("no-tree-vectorize")
 #endif
