@@ -16,6 +16,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -583,7 +584,13 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     mark_agents(hint->incumbent, n, "incumbent", inc);
   }
   const auto t0 = std::chrono::steady_clock::now();
-  thread_local ExactSearch search;  // reused storage: no allocation per solve once warm
+  // Reused storage (one search object per thread): no allocation per solve once warm. Held through a pointer: with
+  // the object itself thread_local, GCC specialised the search functions to its address, and in the library's
+  // -fPIC build every member access then went through __tls_get_addr (106.5 M against 97.5 M instructions
+  // without -fPIC on the 1,000 N = 10 benchmark graphs).
+  thread_local std::unique_ptr<ExactSearch> storage;
+  if (!storage) storage = std::make_unique<ExactSearch>();
+  ExactSearch& search = *storage;
   search.reset(g, params_);
   PinningResult r;
   bool solved = false;
