@@ -222,7 +222,7 @@ TEST(Evaluate, LabelMarginsAgreeWithABruteForceAndFindSymmetricTies) {
         if (m >> i & 1) pins.push_back(i);
       if (pins != label) second = std::max(second, pinning::lambda_min(g, pins, data.params.pinning_gain));
     }
-    margins.push_back(second > -1e300 ? (lam - second) / lam : 1.0);
+    margins.push_back(std::min(0.03, second > -1e300 ? (lam - second) / lam : 1.0));  // resolved up to 3%
   }
   EXPECT_LE(margins[random_samples], 1e-12);      // the cycle
   EXPECT_LE(margins[random_samples + 1], 1e-12);  // the complete graph

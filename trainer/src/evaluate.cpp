@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include <Eigen/Cholesky>
+
 #include "pdma/pinning/error.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/solver.hpp"
@@ -103,8 +105,9 @@ nlohmann::json metrics_json(const DecodingMetrics& m) {
 // and certified decisions per margin bin.
 class MarginAccumulator {
  public:
-  MarginAccumulator(int n, const pinning::RateParams& params) : n_(n), eval_(n, params), mask_(n) {
-    for (double u : {1e-3, 1e-2, 3e-2, 1e-1, std::numeric_limits<double>::infinity()}) m_.bins.push_back({u, 0, 0, 0});
+  MarginAccumulator(int n, const pinning::RateParams& params)
+      : n_(n), c_(params.pinning_gain), eval_(n, params), mask_(n), lap_(n, n), shifted_(n, n), llt_(n) {
+    for (double u : {1e-3, 1e-2, kResolved, std::numeric_limits<double>::infinity()}) m_.bins.push_back({u, 0, 0, 0});
   }
   void add(std::span<const float> laplacian, const std::uint8_t* label, int k, bool raw_exact, bool cert_exact) {
     buf_.assign(laplacian.begin(), laplacian.end());
@@ -113,6 +116,10 @@ class MarginAccumulator {
     std::uint32_t label_bits = 0;
     for (int i = 0; i < n_; ++i) label_bits |= label[i] ? (1u << i) : 0u;
     const double lam = eval_.lambda_min(label);
+    g.laplacian(lap_);
+    // A set whose lambda_min is below (1 - kResolved) lam only needs a Cholesky test to be ruled out; the others
+    // get an eigen-solve.
+    const double screen = (1.0 - kResolved) * lam;
     double second = -std::numeric_limits<double>::infinity();
     std::size_t near = 0, feasible = 0;
     // Every k-subset of the n agents as a bit mask, in increasing order (Gosper's hack).
@@ -120,14 +127,18 @@ class MarginAccumulator {
       for (int i = 0; i < n_; ++i) mask_[i] = (s >> i) & 1u;
       feasible += eval_.feasible(mask_.data());
       if (s != label_bits) {
-        const double l = eval_.lambda_min(mask_.data());
-        second = std::max(second, l);
-        near += l >= 0.99 * lam;
+        shifted_ = lap_;
+        for (int i = 0; i < n_; ++i) shifted_(i, i) += (mask_[i] ? c_ : 0.0) - screen;
+        if (llt_.compute(shifted_).info() == Eigen::Success) {
+          const double l = eval_.lambda_min(mask_.data());
+          second = std::max(second, l);
+          near += l >= 0.99 * lam;
+        }
       }
       const std::uint32_t c = s & (0u - s), r = s + c;
       s = (((r ^ s) >> 2) / c) | r;
     }
-    const double margin = std::isfinite(second) ? (lam - second) / lam : 1.0;
+    const double margin = second >= screen ? std::min(kResolved, (lam - second) / lam) : kResolved;
     margins_.push_back(margin);
     ties_ += margin <= 1e-12;
     ties_disconnected_ += margin <= 1e-12 && !g.is_connected();
@@ -154,9 +165,13 @@ class MarginAccumulator {
   }
 
  private:
+  static constexpr double kResolved = 3e-2;  // margins are resolved up to 3%; larger ones are reported as 3%
   int n_;
+  double c_;
   pinning::RateEvaluator eval_;
   std::vector<std::uint8_t> mask_;
+  Eigen::MatrixXd lap_, shifted_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
   std::vector<double> buf_, margins_;
   std::size_t ties_ = 0, ties_disconnected_ = 0, near_ = 0, feasible_ = 0;
   LabelMargins m_;

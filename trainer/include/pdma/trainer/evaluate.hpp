@@ -24,8 +24,8 @@ struct EvaluateOptions {
   std::size_t solver_samples = 1000;   ///< graphs the exact solver is timed on (0 = none)
   std::size_t ga_samples = 20;         ///< graphs the GA is timed on for GA-labelled datasets (0 = none)
   std::size_t batch = 256;          ///< batch size of the throughput measurement
-  /// Label margins (LabelMargins): every set of the label's cardinality is rated, so only for N <= 12 and
-  /// proven-optimal labels (about 0.4 s per 1,000 samples at N = 10).
+  /// Label margins (LabelMargins): every set of the label's cardinality is tested, so only for N <= 12 and
+  /// proven-optimal labels.
   bool label_margins = true;
 };
 
@@ -49,16 +49,16 @@ struct DecodingMetrics {
 
 /// How far the label stands out among the sets of its own cardinality k*: the margin of a sample is
 /// (lambda_label - lambda_second) / lambda_label, lambda_second the largest lambda_min of any other set of size k*
-/// (feasible or not). A small margin means a near-tie the network has to resolve from the Laplacian alone, which
-/// bounds the raw exact-set accuracy; exact ties (margin <= 1e-12, decided by the lexicographic rule) count in the
-/// first bin.
+/// (feasible or not), resolved up to 3% (larger margins are reported as 0.03). A small margin means a near-tie the
+/// network has to resolve from the Laplacian alone, which bounds the raw exact-set accuracy; exact ties
+/// (margin <= 1e-12, decided by the lexicographic rule) count in the first bin.
 struct MarginBin {
   double upper = 0;               ///< the bin holds margins in [previous upper, upper)
   std::size_t samples = 0, raw_exact = 0, certified_exact = 0;
 };
 struct LabelMargins {
   std::size_t samples = 0;        ///< samples analysed (0: not computed)
-  std::vector<MarginBin> bins;    ///< upper edges 1e-3, 1e-2, 3e-2, 1e-1, inf
+  std::vector<MarginBin> bins;    ///< upper edges 1e-3, 1e-2, 3e-2, inf
   double median = 0;              ///< median margin
   double exact_ties = 0;          ///< share of samples whose margin is <= 1e-12 (another set ties the label)
   double exact_ties_disconnected = 0;  ///< share of samples that are exact ties on a disconnected graph
