@@ -13,8 +13,6 @@
 
 #include "pdma/pinning/error.hpp"
 
-
-
 namespace pdma::infer {
 namespace {
 
