@@ -473,24 +473,32 @@ void Decider::decode(const float* scores, Decision& out) {
   decode_reference(out);
 }
 
+/// The add and drop passes of certified decoding, every verdict an N x N LDL^T test: pins the unpinned agents in
+/// score order until rho* holds, then drop_pass(). Expects out.feasible = the verdict of out.mask; `count` returns
+/// the number of pins. False when even all agents miss rho*.
+bool Decider::add_drop(Decision& out, int& count) noexcept {
+  std::uint8_t* mask = out.mask.data();
+  count = 0;
+  for (int i = 0; i < n_; ++i) count += mask[i];
+  for (int r = 0; r < n_ && !out.feasible; ++r) {
+    const int a = order_[r];
+    if (mask[a]) continue;
+    mask[a] = 1;
+    ++count;
+    out.repaired = true;
+    out.feasible = feasible(mask);
+  }
+  if (!out.feasible) return false;
+  if (drop_pass(mask, count)) out.repaired = true;
+  return true;
+}
+
 /// Certified decoding with every verdict an N x N LDL^T test (feasible()): the definition decode_fast() follows,
 /// used when decode_fast() cannot finish. Expects out.mask = the thresholded set and out.feasible its verdict.
 void Decider::decode_reference(Decision& out) {
   std::uint8_t* mask = out.mask.data();
   int count = 0;
-  for (int i = 0; i < n_; ++i) count += mask[i];
-  if (!out.feasible) {
-    for (int r = 0; r < n_ && !out.feasible; ++r) {
-      const int a = order_[r];
-      if (mask[a]) continue;
-      mask[a] = 1;
-      ++count;
-      out.repaired = true;
-      out.feasible = feasible(mask);
-    }
-    if (!out.feasible) return;  // even all agents miss rho*: reported as infeasible, never as certified
-  }
-  if (drop_pass(mask, count)) out.repaired = true;
+  if (!add_drop(out, count)) return;  // even all agents miss rho*: reported as infeasible, never as certified
   if (options_.search_budget <= 0 && options_.rate_candidates <= 0) {
     out.certified = true;
     return;
@@ -629,19 +637,7 @@ bool Decider::decode_fast(Decision& out) {
   // Add and drop passes: a handful of tests, the N x N LDL^T each (cheaper than computing B for them).
   out.feasible = feasible(mask);
   int count = 0;
-  for (int i = 0; i < n; ++i) count += mask[i];
-  if (!out.feasible) {
-    for (int r = 0; r < n && !out.feasible; ++r) {
-      const int a = order_[r];
-      if (mask[a]) continue;
-      mask[a] = 1;
-      ++count;
-      out.repaired = true;
-      out.feasible = feasible(mask);
-    }
-    if (!out.feasible) return false;
-  }
-  if (drop_pass(mask, count)) out.repaired = true;
+  if (!add_drop(out, count)) return false;
   bool schur_used = false;  // a set chosen by a Schur test: certified by the N x N test at the end
   if (options_.search_budget > 0 || options_.rate_candidates > 0) {
     find_components();

@@ -96,6 +96,7 @@ class Decider {
   void load_laplacian(const float* v);
   void decode(const float* scores, Decision& out);
   void decode_reference(Decision& out);
+  bool add_drop(Decision& out, int& count) noexcept;
   bool decode_fast(Decision& out);
   bool load_inverse(double shift) noexcept;
   int factor_unpinned(const int* d, int m) noexcept;
