@@ -5,9 +5,11 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "pdma/infer/decide.hpp"
@@ -54,6 +56,31 @@ void BM_Forward(benchmark::State& state) {
 }
 BENCHMARK(BM_Forward);
 
+/// The forward pass with each dense kernel (0 generic, 1 avx2, 2 avx512; the same bits, see ForwardKernel): the
+/// generic one is the baseline of the same run.
+void BM_ForwardKernel(benchmark::State& state) {
+  const auto kernel = std::array{pdma::infer::ForwardKernel::generic, pdma::infer::ForwardKernel::avx2,
+                                 pdma::infer::ForwardKernel::avx512}[state.range(0)];
+  if (!pdma::infer::forward_kernel_supported(kernel)) {
+    state.SkipWithError("kernel not supported on this CPU");
+    return;
+  }
+  const auto m = model().with_forward_kernel(kernel);
+  std::vector<std::vector<float>> in;
+  for (const auto& g : graphs()) {
+    in.emplace_back(m.input_size());
+    pdma::pinning::vectorize_laplacian(g, in.back().data());
+  }
+  std::vector<float> out(m.n_agents()), scratch(m.scratch_size());
+  std::size_t k = 0;
+  for (auto _ : state) {
+    m.forward(in[k++ & 4095].data(), out.data(), scratch.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetLabel(std::string(pdma::infer::to_string(kernel)));
+}
+BENCHMARK(BM_ForwardKernel)->DenseRange(0, 2);
+
 
 /// Time is the mean over the 4,096 graphs; counter p50_us is the median single-decision wall time (steady clock
 /// around each call, ~30 ns of clock overhead included), the figure issue 4 asks for.
@@ -80,6 +107,22 @@ void decide_bench(benchmark::State& state, pdma::infer::DecideOptions o) {
 
 void BM_CertifiedDecision(benchmark::State& state) { decide_bench(state, {}); }
 BENCHMARK(BM_CertifiedDecision);
+
+/// One iteration = a certified decision (search budget range(0), rate candidates range(1); 128/12 is the default)
+/// on each of the 4,096 graphs once: a fixed amount of work, for instruction counts that do not depend on timing
+/// (valgrind --tool=callgrind bench_infer --benchmark_filter=BM_CertifiedPass/128/12).
+void BM_CertifiedPass(benchmark::State& state) {
+  pdma::infer::DecideOptions o;
+  o.search_budget = static_cast<int>(state.range(0));
+  o.rate_candidates = static_cast<int>(state.range(1));
+  pdma::infer::Decider d(model(), o);
+  std::size_t pins = 0;
+  for (auto _ : state)
+    for (const auto& g : graphs()) pins += d.decide(g).pinning.size();
+  benchmark::DoNotOptimize(pins);
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * 4096);
+}
+BENCHMARK(BM_CertifiedPass)->Args({128, 12})->Args({0, 0})->Iterations(1);
 
 /// Certified decision with the rate, search budget range(0), rate candidates range(1).
 void BM_CertifiedDecisionSettings(benchmark::State& state) {

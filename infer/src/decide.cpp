@@ -111,16 +111,18 @@ void ldlt_solve(const double* f, int n_runtime, double* x) noexcept {
 }
 
 /// lambda_min of A (symmetric positive definite above `lower`, i.e. A - lower I positive definite) by shifted
-/// inverse iteration with a rising shift: each step solves (A - sigma I) w = u, u <- w / |w|; the Rayleigh quotient
-/// rq (>= lambda_min) and the residual r = |A u - rq u| follow from the solve without a product with A (A u =
-/// sigma u + u_prev / |w|). [rq - r, rq + r] holds an eigenvalue, so the shift is raised to rq - 2 r whenever
-/// A - (rq - 2 r) I still factors (a certified lower bound), which makes the convergence superlinear. Stops at
-/// r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), or earlier at the bracket certificate: once r <= 1e-6 max(1, rq)
-/// a factorisation of A - (rq - tol) I is tried, and if it succeeds lambda_min lies in (rq - tol, rq]; returns rq.
-/// NaN when 60 steps do not get there.
+/// inverse iteration: each step solves (A - sigma I) w = u, u <- w / |w|; the Rayleigh quotient rq (>= lambda_min)
+/// and the residual r = |A u - rq u| follow from the solve without a product with A (A u = sigma u + u_prev / |w|).
+/// [rq - r, rq + r] holds an eigenvalue. When the residual falls by less than 5x in a step the shift is raised to
+/// rq - 2 r if A - (rq - 2 r) I still factors (a certified lower bound; each raise costs a factorisation, about
+/// three steps). `certify`: stops at r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), or earlier at the bracket
+/// certificate: once r <= 1e-6 max(1, rq) a factorisation of A - (rq - tol) I is tried, and if it succeeds
+/// lambda_min lies in (rq - tol, rq]. Otherwise (a comparison value, certified later by Decider::finish()): stops at
+/// r <= 1e-9 max(1, rq), where rq is within r^2 / gap of the eigenvalue. Returns rq; NaN when 60 steps do not get
+/// there.
 template <int NN>
-double inverse_iteration(const double* a, int n_runtime, double lower, double* fa, double* fb, double* u,
-                         double* w) noexcept {
+double inverse_iteration(const double* a, int n_runtime, double lower, bool certify, double* fa, double* fb,
+                         double* u, double* w) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
   double sigma = lower;
   if (!ldlt_factor<NN>(a, n, sigma, fa)) return std::numeric_limits<double>::quiet_NaN();
@@ -132,6 +134,7 @@ double inverse_iteration(const double* a, int n_runtime, double lower, double* f
   }
   norm = 1.0 / std::sqrt(norm);
   for (int i = 0; i < n; ++i) u[i] *= norm;
+  double prev_r = std::numeric_limits<double>::infinity();
   for (int it = 0; it < 60; ++it) {
     for (int i = 0; i < n; ++i) w[i] = u[i];
     ldlt_solve<NN>(fa, n, w);
@@ -154,50 +157,51 @@ double inverse_iteration(const double* a, int n_runtime, double lower, double* f
     const double rq = sigma + c * inv;
     const double r = std::sqrt(rr) * inv;
     for (int i = 0; i < n; ++i) u[i] = w[i];
-    const double tol = 1e-11 * std::max(1.0, std::abs(rq));
-    if (r <= tol) return rq;
-    // Bracket: rq >= lambda_min always; once r is small the Rayleigh quotient is accurate to ~r^2 / gap, so
-    // A - (rq - tol) I usually factors, proving lambda_min > rq - tol: rq is then within tol as well.
-    if (r <= 1e-6 * std::max(1.0, std::abs(rq))) {
-      if (ldlt_factor<NN>(a, n, rq - tol, fb)) return rq;
+    const double scale = std::max(1.0, std::abs(rq));
+    if (!certify) {
+      if (r <= 1e-6 * scale) return rq;
+    } else {
+      const double tol = 1e-11 * scale;
+      if (r <= tol) return rq;
+      // Bracket: rq >= lambda_min always; once r is small the Rayleigh quotient is accurate to ~r^2 / gap, so
+      // A - (rq - tol) I usually factors, proving lambda_min > rq - tol: rq is then within tol as well.
+      if (r <= 1e-6 * scale && ldlt_factor<NN>(a, n, rq - tol, fb)) return rq;
     }
     const double trial = rq - 2.0 * r;
-    if (trial > sigma && ldlt_factor<NN>(a, n, trial, fb)) {
+    if (r > 0.05 * prev_r && trial > sigma && ldlt_factor<NN>(a, n, trial, fb)) {
       sigma = trial;
       std::swap(fa, fb);
     }
+    prev_r = r;
   }
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written) from the LDL^T `f` of
-/// A - shift I (ldlt_factor): the columns of X = L^{-1} are stored as the rows of `x` (x[j][i] = X_ij, i >= j,
-/// so every inner product runs over contiguous memory), then B_ij = sum_{k >= max(i, j)} X_ki X_kj / D_k.
-/// False when A - shift I is not positive definite. `x` and `y` are N x N scratch.
+/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written) by Gauss-Jordan
+/// elimination in place without pivoting: step k divides row k by the pivot and clears column k from every other
+/// row (whole contiguous rows, about N^3 multiply-adds; faster at N = 10 than LDL^T plus two triangular products,
+/// which were 1.4x slower). The pivots are those of the LDL^T factorisation, so A - shift I is positive definite iff
+/// all are positive; false at the first that is not.
 template <int NN>
-bool inverse_spd(const double* a, int n_runtime, double shift, double* f, double* x, double* y, double* b) noexcept {
+bool inverse_spd(const double* a, int n_runtime, double shift, double* b) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
-  if (!ldlt_factor<NN>(a, n, shift, f)) return false;
-  for (int j = 0; j < n; ++j) {
-    double* xj = x + j * n;
-    double* yj = y + j * n;
-    xj[j] = 1.0;
-    for (int i = j + 1; i < n; ++i) {
-      const double* fi = f + i * n;
-      double s = -fi[j];
-      for (int k = j + 1; k < i; ++k) s -= fi[k] * xj[k];
-      xj[i] = s;
-    }
-    for (int k = j; k < n; ++k) yj[k] = xj[k] / f[k * n + k];  // X_kj / D_k
-  }
   for (int i = 0; i < n; ++i) {
-    const double* xi = x + i * n;
-    for (int j = 0; j <= i; ++j) {
-      const double* yj = y + j * n;
-      double s = 0.0;
-      for (int k = i; k < n; ++k) s += xi[k] * yj[k];
-      b[i * n + j] = s;
-      b[j * n + i] = s;
+    for (int j = 0; j < i; ++j) b[i * n + j] = b[j * n + i] = a[i * n + j];
+    b[i * n + i] = a[i * n + i] - shift;
+  }
+  for (int k = 0; k < n; ++k) {
+    double* bk = b + k * n;
+    const double p = bk[k];
+    if (!(p > 0.0)) return false;
+    const double ip = 1.0 / p;
+    bk[k] = 1.0;
+    for (int l = 0; l < n; ++l) bk[l] *= ip;
+    for (int i = 0; i < n; ++i) {
+      double* bi = b + i * n;
+      const double m = bi[k];
+      if (i == k || m == 0.0) continue;
+      bi[k] = 0.0;
+      for (int l = 0; l < n; ++l) bi[l] -= m * bk[l];
     }
   }
   return true;
@@ -213,7 +217,7 @@ bool Decider::positive_definite_at(const std::uint8_t* mask, double shift) noexc
   }
 }
 
-double Decider::lambda_min_from(const std::uint8_t* mask, double lower) {
+double Decider::lambda_min_from(const std::uint8_t* mask, double lower, bool certify) {
   const double c = model_->decision().pinning_gain;
   for (int i = 0; i < n_; ++i) {
     const double* row = lap_.data() + static_cast<std::size_t>(i) * n_;
@@ -222,10 +226,10 @@ double Decider::lambda_min_from(const std::uint8_t* mask, double lower) {
     dst[i] += mask[i] ? c : 0.0;
   }
   const double lam =
-      n_ == 10 ? inverse_iteration<10>(amat_.data(), n_, lower, fac_a_.data(), fac_b_.data(), vec_u_.data(),
-                                       vec_w_.data())
-               : inverse_iteration<0>(amat_.data(), n_, lower, fac_a_.data(), fac_b_.data(), vec_u_.data(),
-                                      vec_w_.data());
+      n_ == 10 ? inverse_iteration<10>(amat_.data(), n_, lower, certify, fac_a_.data(), fac_b_.data(),
+                                       vec_u_.data(), vec_w_.data())
+               : inverse_iteration<0>(amat_.data(), n_, lower, certify, fac_a_.data(), fac_b_.data(),
+                                      vec_u_.data(), vec_w_.data());
   if (std::isfinite(lam)) return lam;
   return lambda_min(mask);  // no convergence (clustered spectrum): the full eigen-solve
 }
@@ -287,10 +291,11 @@ bool Decider::hits_every_component(const std::uint8_t* mask) noexcept {
 }
 
 bool Decider::drop_pass(std::uint8_t* mask, int& count) noexcept {
+  // No set of fewer than component_bound() (>= 1) pins meets rho*: the pass ends there without a test.
   bool dropped = false;
-  for (int r = n_ - 1; r >= 0; --r) {
+  for (int r = n_ - 1; r >= 0 && count > component_bound(); --r) {
     const int a = order_[r];
-    if (!mask[a] || count == 1) continue;
+    if (!mask[a]) continue;
     mask[a] = 0;
     if (feasible(mask)) {
       --count;
@@ -369,7 +374,6 @@ Decider::Decider(const Model& model, const DecideOptions& options, std::size_t m
   comp_ranks_.assign(n_, 0u);
   lapc_.assign(amat_.size(), 0.0);
   binv_.assign(amat_.size(), 0.0);
-  xinv_.assign(amat_.size(), 0.0);
   sfac_.assign(amat_.size(), 0.0);
   swk_.assign(amat_.size(), 0.0);
   spiv_.assign(n_, 0.0);
@@ -457,6 +461,7 @@ void Decider::decode(const float* scores, Decision& out) {
   out.repaired = false;
   out.certified = false;
   have_lambda_ = false;
+  if (options_.decoding != Decoding::raw) find_components();  // component_bound() for the add and drop passes
   if (options_.decoding == Decoding::certified && options_.schur_tests) {
     if (decode_fast(out)) return;
     // The fast tests could not be used or their result failed the final certificate: the reference decoder.
@@ -474,8 +479,10 @@ void Decider::decode(const float* scores, Decision& out) {
 }
 
 /// The add and drop passes of certified decoding, every verdict an N x N LDL^T test: pins the unpinned agents in
-/// score order until rho* holds, then drop_pass(). Expects out.feasible = the verdict of out.mask; `count` returns
-/// the number of pins. False when even all agents miss rho*.
+/// score order until rho* holds, then drop_pass(). Sets of fewer pins than component_bound() fail without a test
+/// (the bound is proven), so the add pass pins up to it untested. Expects out.feasible = the verdict of out.mask
+/// (or false when it has fewer pins than the bound); `count` returns the number of pins. False when even all
+/// agents miss rho*.
 bool Decider::add_drop(Decision& out, int& count) noexcept {
   std::uint8_t* mask = out.mask.data();
   count = 0;
@@ -486,7 +493,7 @@ bool Decider::add_drop(Decision& out, int& count) noexcept {
     mask[a] = 1;
     ++count;
     out.repaired = true;
-    out.feasible = feasible(mask);
+    out.feasible = count >= component_bound() && feasible(mask);
   }
   if (!out.feasible) return false;
   if (drop_pass(mask, count)) out.repaired = true;
@@ -503,7 +510,6 @@ void Decider::decode_reference(Decision& out) {
     out.certified = true;
     return;
   }
-  find_components();
   // Cardinality search: one pin fewer than the add/drop result, then fewer still while a set is found (never below
   // the proven lower bound, so a set of that size ends it: it is optimal); at each cardinality the subsets of the
   // top-ranked agents by rank sum.
@@ -530,8 +536,9 @@ void Decider::decode_reference(Decision& out) {
   }
   // Rate search at the settled cardinality: a candidate wins when L + C Psi - lambda_best I is positive definite.
   if (options_.rate_candidates > 0 && count < n_) {
-    lambda_ = lambda_min_from(mask, shift_);
+    lambda_ = lambda_min_from(mask, shift_, false);
     have_lambda_ = true;
+    lambda_certified_ = false;
     for (int i = 0; i < n_; ++i) best_[i] = mask[i];
     bool changed = false;
     if (count <= search_ranks_) {
@@ -545,7 +552,7 @@ void Decider::decode_reference(Decision& out) {
         ++tested;
         const double s = lambda_ + 1e-12 * std::max(1.0, lambda_);
         if (positive_definite_at(trial_.data(), s)) {
-          const double lam = lambda_min_from(trial_.data(), s);
+          const double lam = lambda_min_from(trial_.data(), s, false);
           if (lam > lambda_) {
             lambda_ = lam;
             for (int i = 0; i < n_; ++i) best_[i] = trial_[i];
@@ -573,8 +580,8 @@ bool Decider::load_inverse(double shift) noexcept {
       const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
       lapc_[ij] = lap_[ij] + (i == j ? c : 0.0);
     }
-  return n_ == 10 ? inverse_spd<10>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data())
-                  : inverse_spd<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
+  return n_ == 10 ? inverse_spd<10>(lapc_.data(), n_, shift, binv_.data())
+                  : inverse_spd<0>(lapc_.data(), n_, shift, binv_.data());
 }
 
 int Decider::factor_unpinned(const int* d, int m) noexcept {
@@ -635,12 +642,13 @@ bool Decider::decode_fast(Decision& out) {
   if (!(shift_ < c)) return false;
   std::uint8_t* mask = out.mask.data();
   // Add and drop passes: a handful of tests, the N x N LDL^T each (cheaper than computing B for them).
-  out.feasible = feasible(mask);
+  int pins = 0;
+  for (int i = 0; i < n; ++i) pins += mask[i];
+  out.feasible = pins >= component_bound() && feasible(mask);
   int count = 0;
   if (!add_drop(out, count)) return false;
   bool schur_used = false;  // a set chosen by a Schur test: certified by the N x N test at the end
   if (options_.search_budget > 0 || options_.rate_candidates > 0) {
-    find_components();
     for (int q = 0; q < n_comp_; ++q) comp_ranks_[q] = 0;
     for (int r = 0; r < search_ranks_; ++r) comp_ranks_[comp_[order_[r]]] |= 1u << r;
     const auto hits = [this](std::uint32_t ranks) {
@@ -674,8 +682,9 @@ bool Decider::decode_fast(Decision& out) {
       }
     }
     if (options_.rate_candidates > 0 && count < n) {
-      lambda_ = lambda_min_from(mask, shift_);
+      lambda_ = lambda_min_from(mask, shift_, false);
       have_lambda_ = true;
+      lambda_certified_ = false;
       for (int i = 0; i < n; ++i) best_[i] = mask[i];
       bool changed = false;
       if (count <= search_ranks_) {
@@ -700,7 +709,7 @@ bool Decider::decode_fast(Decision& out) {
           if (factor_unpinned(list_u_.data(), mu) != mu) continue;
           rank_mask(ranks, trial_.data());
           if (s > s0 && !positive_definite_at(trial_.data(), s)) continue;
-          const double lam = lambda_min_from(trial_.data(), s);
+          const double lam = lambda_min_from(trial_.data(), s, false);
           if (lam > lambda_) {
             lambda_ = lam;
             for (int i = 0; i < n; ++i) best_[i] = trial_[i];
@@ -718,9 +727,15 @@ bool Decider::decode_fast(Decision& out) {
     }
   }
   // The certificate of the returned set: the N x N LDL^T test of L + C Psi - mu* I (the add/drop set has had it).
+  // When the rate search left an uncertified lambda_min of this set, its bracket test (finish()) is done here
+  // instead: L + C Psi - (lambda - tol) I positive definite with lambda - tol >= mu* is the certificate as well.
   if (schur_used) {
-    out.feasible = feasible(mask);
-    if (!out.feasible) return false;
+    if (options_.compute_rate && have_lambda_ && !lambda_certified_ && certify_lambda(mask)) {
+      out.feasible = true;
+    } else {
+      out.feasible = feasible(mask);
+      if (!out.feasible) return false;
+    }
   }
   out.certified = true;
   return true;
@@ -758,6 +773,15 @@ void Decider::decode_exact(Decision& out) {
   for (int i = 0; i < n_; ++i) out.repaired = out.repaired || trial_[i] != mask[i];
   lambda_ = r.lambda_min;
   have_lambda_ = true;
+  lambda_certified_ = true;
+}
+
+bool Decider::certify_lambda(const std::uint8_t* mask) noexcept {
+  // lambda_ is a Rayleigh quotient of this set (>= its lambda_min): the bracket test proves lambda_min in
+  // (lambda_ - tol, lambda_]; a pass at a shift >= mu* also proves feasibility.
+  const double tol = 1e-11 * std::max(1.0, std::abs(lambda_));
+  lambda_certified_ = std::isfinite(lambda_) && lambda_ - tol >= shift_ && positive_definite_at(mask, lambda_ - tol);
+  return lambda_certified_;
 }
 
 void Decider::finish(Decision& out) {
@@ -769,7 +793,9 @@ void Decider::finish(Decision& out) {
     return;
   }
   double lam = lambda_;
-  if (!have_lambda_) lam = out.feasible ? lambda_min_from(out.mask.data(), shift_) : lambda_min(out.mask.data());
+  if (have_lambda_ && !lambda_certified_ && !certify_lambda(out.mask.data())) have_lambda_ = false;
+  if (!have_lambda_)
+    lam = out.feasible ? lambda_min_from(out.mask.data(), shift_, true) : lambda_min(out.mask.data());
   out.rate = model_->decision().control_gain * lam;
 }
 

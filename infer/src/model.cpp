@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "kernels/dense.hpp"
 #include "pdma/infer/sha256.hpp"
 #include "pdma/io/json_reader.hpp"
 #include "pdma/pinning/error.hpp"
@@ -122,7 +123,7 @@ Model::Model(int n_agents, std::vector<float> mean, std::vector<float> std, std:
   }
   if (prev != n_) bad("the last layer has " + std::to_string(prev) + " outputs, expected n_agents = " + std::to_string(n_));
   if (layers_.back().activation != Activation::sigmoid) bad("the last layer's activation must be sigmoid (pin scores)");
-  pack();
+  pack(ForwardKernel::automatic);
   if (!training_.is_object()) bad("training must be a JSON object");
   for (std::size_t t = 0; t < test_vectors_.size(); ++t) {
     const std::string name = "test_vectors[" + std::to_string(t) + "]";
@@ -143,50 +144,67 @@ std::size_t Model::parameter_count() const noexcept {
 
 namespace {
 
-/// Output block width of the packed layers: the accumulators of one block fill 8 vector registers (SSE2: 32
-/// floats, AVX: 64, AVX-512: 128), with room left for the weight loads.
-#if defined(__AVX512F__)
-constexpr int kBlock = 128;
-#elif defined(__AVX__)
-constexpr int kBlock = 64;
+/// Output block width: 8 or 16 for narrow layers (the output layer), else the kernel's wide block (its 8 vector
+/// accumulators fill 8 registers, with room left for the weight loads).
+int block_for(int out, int wide_block) noexcept { return out <= 8 ? 8 : out <= 16 ? 16 : wide_block; }
+
+bool cpu_has(ForwardKernel k) noexcept {
+#if defined(PDMA_INFER_X86_KERNELS)
+  // libgcc's check includes the operating system's support of the wider register state (XGETBV).
+  switch (k) {
+    case ForwardKernel::avx2: return __builtin_cpu_supports("avx2");
+    case ForwardKernel::avx512: return __builtin_cpu_supports("avx512f");
+    default: return true;
+  }
 #else
-constexpr int kBlock = 32;
+  return k == ForwardKernel::automatic || k == ForwardKernel::generic;
 #endif
-
-int block_for(int out) noexcept { return out <= 8 ? 8 : out <= 16 ? 16 : kBlock; }
-
-/// One output block: acc = b + sum_t v_t w(col_t), optionally ReLU, for the non-zero inputs (values `nzv`, column
-/// offsets `nzo` = k * B, stored as floats: exact below 2^24).
-template <int B, bool Relu>
-inline void dense_block(const float* __restrict w, const float* __restrict nzv, const float* __restrict nzo, int nnz,
-                        const float* __restrict bias, float* __restrict out) noexcept {
-  // Fixed-size Eigen arrays: explicit SIMD packets, the accumulator kept in registers.
-  using Block = Eigen::Array<float, B, 1>;
-  Block acc = Eigen::Map<const Block>(bias);
-  for (int t = 0; t < nnz; ++t)
-    acc += nzv[t] * Eigen::Map<const Block>(w + static_cast<std::ptrdiff_t>(nzo[t]));
-  Eigen::Map<Block> dst(out);
-  if constexpr (Relu)
-    dst = acc.max(0.0f);
-  else
-    dst = acc;
 }
 
-template <int B>
-void dense_packed(const float* w, int in, int blocks, const float* nzv, const float* nzo, int nnz, const float* bias,
-                  bool relu, float* out) noexcept {
-  const std::size_t stride = static_cast<std::size_t>(in) * B;
-  for (int blk = 0; blk < blocks; ++blk) {
-    if (relu)
-      dense_block<B, true>(w + blk * stride, nzv, nzo, nnz, bias + blk * B, out + blk * B);
-    else
-      dense_block<B, false>(w + blk * stride, nzv, nzo, nnz, bias + blk * B, out + blk * B);
+ForwardKernel resolve(ForwardKernel k) noexcept {
+  if (k != ForwardKernel::automatic) return k;
+  if (cpu_has(ForwardKernel::avx512)) return ForwardKernel::avx512;
+  if (cpu_has(ForwardKernel::avx2)) return ForwardKernel::avx2;
+  return ForwardKernel::generic;
+}
+
+detail::DenseKernel kernel_of(ForwardKernel k) noexcept {
+  switch (k) {
+#if defined(PDMA_INFER_X86_KERNELS)
+    case ForwardKernel::avx2: return detail::dense_avx2();
+    case ForwardKernel::avx512: return detail::dense_avx512();
+#endif
+    default: return detail::dense_generic();
   }
 }
 
 }  // namespace
 
-void Model::pack() {
+std::string_view to_string(ForwardKernel k) noexcept {
+  switch (k) {
+    case ForwardKernel::automatic: return "automatic";
+    case ForwardKernel::generic: return "generic";
+    case ForwardKernel::avx2: return "avx2";
+    case ForwardKernel::avx512: return "avx512";
+  }
+  return "?";
+}
+
+bool forward_kernel_supported(ForwardKernel k) noexcept { return cpu_has(k); }
+
+Model Model::with_forward_kernel(ForwardKernel k) const {
+  if (!forward_kernel_supported(k))
+    throw std::invalid_argument("forward kernel " + std::string(to_string(k)) +
+                                ": not supported by this build or this CPU");
+  Model copy = *this;
+  copy.pack(k);
+  return copy;
+}
+
+void Model::pack(ForwardKernel k) {
+  kernel_ = resolve(k);
+  dense_ = kernel_of(kernel_).run;
+  const int wide_block = kernel_of(kernel_).wide_block;
   packed_.clear();
   packed_.reserve(layers_.size());
   max_padded_ = 0;
@@ -196,7 +214,7 @@ void Model::pack() {
     PackedLayer P;
     P.in = L.in;
     P.out = L.out;
-    P.block = block_for(L.out);
+    P.block = block_for(L.out, wide_block);
     P.padded = (L.out + P.block - 1) / P.block * P.block;
     P.activation = L.activation;
     P.w.assign(static_cast<std::size_t>(P.padded) * L.in, 0.0f);
@@ -228,21 +246,9 @@ void Model::forward(const float* input, float* output, float* scratch) const noe
   const float* cur = input;
   for (std::size_t l = 0; l < packed_.size(); ++l) {
     const PackedLayer& P = packed_[l];
-    // The non-zero inputs (branch-free compaction): a Laplacian has ~N + |E| of N(N+1)/2, ReLU zeros about half.
-    int nnz = 0;
-    for (int k = 0; k < P.in; ++k) {
-      nzv[nnz] = cur[k];
-      nzo[nnz] = static_cast<float>(k * P.block);
-      nnz += cur[k] != 0.0f;
-    }
     float* dst = cur == a ? b : a;
     const bool relu = P.activation == Activation::relu;
-    const int blocks = P.padded / P.block;
-    switch (P.block) {
-      case 8: dense_packed<8>(P.w.data(), P.in, blocks, nzv, nzo, nnz, P.b.data(), relu, dst); break;
-      case 16: dense_packed<16>(P.w.data(), P.in, blocks, nzv, nzo, nnz, P.b.data(), relu, dst); break;
-      default: dense_packed<kBlock>(P.w.data(), P.in, blocks, nzv, nzo, nnz, P.b.data(), relu, dst); break;
-    }
+    dense_(P.w.data(), P.in, P.padded / P.block, P.block, cur, nzv, nzo, P.b.data(), relu, dst);
     if (!relu) activate(dst, static_cast<std::size_t>(P.out), P.activation);
     cur = dst;
   }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <utility>
@@ -138,6 +139,46 @@ TEST(ModelForward, PackedLayersOfOddWidthsEqualThePlainReference) {
       m.forward(in.data(), out.data(), scratch.data());
       const auto ref = pdma::test::reference_forward(m, in);
       for (int i = 0; i < n; ++i) EXPECT_NEAR(out[i], ref[i], 2e-6) << "n " << n << " output " << i;
+    }
+  }
+}
+
+TEST(ModelForward, EveryKernelGivesTheGenericKernelsBitsAndTheReference) {
+  // The dense kernels (generic, AVX2, AVX-512: as many as this CPU runs) do the same float operations in the same
+  // order, so their scores must be bit-identical; the generic one also against the plain double reference. Input
+  // lengths and widths off the 16-float gather step and the output blocks (8, 16, 32/64/128), a 200-wide layer
+  // (two wide blocks, padded), and inputs with many exact zeros (skipped by the gather).
+  const std::vector<ForwardKernel> kernels{ForwardKernel::generic, ForwardKernel::avx2, ForwardKernel::avx512};
+  for (const auto& [n, hidden] : std::vector<std::pair<int, std::vector<int>>>{
+           {10, {128, 128}}, {3, {5, 40}}, {12, {9, 17, 33}}, {7, {200}}}) {
+    const Model m = pdma::test::random_model(n, hidden, 29 + n);
+    const Model generic = m.with_forward_kernel(ForwardKernel::generic);
+    EXPECT_EQ(generic.forward_kernel(), ForwardKernel::generic);
+    std::vector<float> in(m.input_size()), want(n), got(n), scratch(m.scratch_size());
+    pdma::pinning::Rng rng(31);
+    for (int t = 0; t < 200; ++t) {
+      for (auto& x : in) x = rng.bernoulli(0.5) ? 0.0f : static_cast<float>(rng.uniform01() * 6 - 2);
+      generic.forward(in.data(), want.data(), scratch.data());
+      const auto ref = pdma::test::reference_forward(m, in);
+      for (int i = 0; i < n; ++i) ASSERT_NEAR(want[i], ref[i], 2e-6) << "n " << n << " output " << i;
+      for (const ForwardKernel k : kernels) {
+        if (!forward_kernel_supported(k)) continue;
+        const Model km = m.with_forward_kernel(k);
+        km.forward(in.data(), got.data(), scratch.data());
+        ASSERT_EQ(std::memcmp(got.data(), want.data(), n * sizeof(float)), 0)
+            << "kernel " << to_string(k) << " n " << n << " sample " << t;
+      }
+    }
+  }
+  // A model starts with the widest kernel this CPU runs; an unsupported one is refused.
+  const ForwardKernel widest = forward_kernel_supported(ForwardKernel::avx512) ? ForwardKernel::avx512
+                               : forward_kernel_supported(ForwardKernel::avx2) ? ForwardKernel::avx2
+                                                                               : ForwardKernel::generic;
+  const Model m = pdma::test::random_model(4, {8}, 3);
+  EXPECT_EQ(m.forward_kernel(), widest);
+  for (const ForwardKernel k : kernels) {
+    if (!forward_kernel_supported(k)) {
+      EXPECT_THROW((void)m.with_forward_kernel(k), std::invalid_argument);
     }
   }
 }

@@ -101,13 +101,14 @@ class Decider {
   bool load_inverse(double shift) noexcept;
   int factor_unpinned(const int* d, int m) noexcept;
   int unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept;
+  bool certify_lambda(const std::uint8_t* mask) noexcept;
   void finish(Decision& out);
   void decode_exact(Decision& out);
   void size_decision(Decision& d) const;
   bool feasible(const std::uint8_t* mask) noexcept;
   bool positive_definite_at(const std::uint8_t* mask, double shift) noexcept;
   double lambda_min(const std::uint8_t* mask);
-  double lambda_min_from(const std::uint8_t* mask, double lower);
+  double lambda_min_from(const std::uint8_t* mask, double lower, bool certify);
   bool drop_pass(std::uint8_t* mask, int& count) noexcept;
   void rank_mask(std::uint32_t ranks, std::uint8_t* mask) const noexcept;
   bool hits_every_component(const std::uint8_t* mask) noexcept;
@@ -134,6 +135,7 @@ class Decider {
   std::vector<std::uint8_t> best_;
   double lambda_ = 0.0;   // lambda_min of the decided set when the rate search computed it
   bool have_lambda_ = false;
+  bool lambda_certified_ = false;  // lambda_ carries the bracket certificate (else finish() tests it)
   // Inverse iteration (lambda_min_from): the matrix L + C Psi, two LDL^T factors, two vectors.
   std::vector<double> amat_, fac_a_, fac_b_, vec_u_, vec_w_;
   // Subsets of the top `search_ranks_` ranks as bit masks of ranks, per cardinality, by rank sum (then
@@ -153,7 +155,7 @@ class Decider {
   // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
   // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
   // pivots' inverses in `spiv_`).
-  std::vector<double> lapc_, binv_, xinv_, sfac_, swk_, spiv_;
+  std::vector<double> lapc_, binv_, sfac_, swk_, spiv_;
   std::vector<int> fac_u_, list_u_;
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot

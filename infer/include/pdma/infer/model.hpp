@@ -29,6 +29,16 @@ std::string_view to_string(Activation a) noexcept;
 /// Throws std::invalid_argument on an unknown name.
 Activation parse_activation(std::string_view name);
 
+/// Instruction set of forward()'s dense kernel. The kernels do the same float operations in the same order (no
+/// fused multiply-add), so their scores are bit-identical; a wider one is only faster. `automatic` (what every
+/// Model starts with) takes the widest this CPU runs: avx512, else avx2, else generic (the build's own flags; the
+/// only one off x86-64).
+enum class ForwardKernel { automatic, generic, avx2, avx512 };
+
+std::string_view to_string(ForwardKernel k) noexcept;
+/// Whether this build and this CPU can run `k` (automatic and generic always).
+bool forward_kernel_supported(ForwardKernel k) noexcept;
+
 /// One dense layer: y = act(W x + b).
 struct DenseLayer {
   int in = 0;
@@ -86,6 +96,12 @@ class Model {
   /// count x n_agents row-major. No allocation.
   void forward_batch(const float* inputs, std::size_t count, float* outputs, float* scratch) const noexcept;
 
+  /// The dense kernel forward() runs (never automatic).
+  ForwardKernel forward_kernel() const noexcept { return kernel_; }
+  /// A copy whose forward() runs kernel `k` (to compare kernels, or to pin one); std::invalid_argument when
+  /// !forward_kernel_supported(k).
+  Model with_forward_kernel(ForwardKernel k) const;
+
   /// Largest deviation of the test vectors, max |got - expected| / (1 + |expected|) (0 without test vectors).
   double test_vector_error() const;
 
@@ -106,7 +122,11 @@ class Model {
   };
   std::vector<PackedLayer> packed_;
   int max_padded_ = 0, max_in_ = 0;
-  void pack();
+  ForwardKernel kernel_ = ForwardKernel::generic;
+  using DenseFn = void (*)(const float*, int, int, int, const float*, float*, float*, const float*, bool,
+                           float*) noexcept;
+  DenseFn dense_ = nullptr;
+  void pack(ForwardKernel k);
   pinning::RateParams decision_;
   float threshold_ = 0.5f;
   nlohmann::json training_;
