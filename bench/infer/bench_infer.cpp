@@ -132,7 +132,7 @@ void BM_CertifiedDecisionSettings(benchmark::State& state) {
   decide_bench(state, o);
 }
 BENCHMARK(BM_CertifiedDecisionSettings)->Args({0, 0})->Args({0, 4})->Args({8, 4})->Args({16, 8})->Args({48, 12})
-    ->Args({128, 4})->Args({256, 12});
+    ->Args({128, 4})->Args({128, 6})->Args({128, 8})->Args({256, 12});
 
 void BM_CertifiedDecisionNoRate(benchmark::State& state) {
   pdma::infer::DecideOptions o;

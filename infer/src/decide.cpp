@@ -177,11 +177,44 @@ double inverse_iteration(const double* a, int n_runtime, double lower, bool cert
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written) by Gauss-Jordan
-/// elimination in place without pivoting: step k divides row k by the pivot and clears column k from every other
-/// row (whole contiguous rows, about N^3 multiply-adds; faster at N = 10 than LDL^T plus two triangular products,
-/// which were 1.4x slower). The pivots are those of the LDL^T factorisation, so A - shift I is positive definite iff
-/// all are positive; false at the first that is not.
+/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written) from the LDL^T `f` of
+/// A - shift I (ldlt_factor): the columns of X = L^{-1} are stored as the rows of `x` (x[j][i] = X_ij, i >= j,
+/// so every inner product runs over contiguous memory), then B_ij = sum_{k >= max(i, j)} X_ki X_kj / D_k.
+/// False when A - shift I is not positive definite. `x` and `y` are N x N scratch.
+template <int NN>
+bool inverse_ldlt(const double* a, int n_runtime, double shift, double* f, double* x, double* y, double* b) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  if (!ldlt_factor<NN>(a, n, shift, f)) return false;
+  for (int j = 0; j < n; ++j) {
+    double* xj = x + j * n;
+    double* yj = y + j * n;
+    xj[j] = 1.0;
+    for (int i = j + 1; i < n; ++i) {
+      const double* fi = f + i * n;
+      double s = -fi[j];
+      for (int k = j + 1; k < i; ++k) s -= fi[k] * xj[k];
+      xj[i] = s;
+    }
+    for (int k = j; k < n; ++k) yj[k] = xj[k] / f[k * n + k];  // X_kj / D_k
+  }
+  for (int i = 0; i < n; ++i) {
+    const double* xi = x + i * n;
+    for (int j = 0; j <= i; ++j) {
+      const double* yj = y + j * n;
+      double s = 0.0;
+      for (int k = i; k < n; ++k) s += xi[k] * yj[k];
+      b[i * n + j] = s;
+      b[j * n + i] = s;
+    }
+  }
+  return true;
+}
+
+/// The same by Gauss-Jordan elimination in place without pivoting: step k divides row k by the pivot and clears
+/// column k from every other row. That is N^3 multiply-adds against N^3 / 2 for inverse_ldlt(), but on whole
+/// contiguous rows: 1.4x faster at N = 10, where the short triangular loops of inverse_ldlt() dominate (Decider uses
+/// it up to N = 16). The pivots are those of the LDL^T factorisation, so A - shift I is positive definite iff all
+/// are positive; false at the first that is not.
 template <int NN>
 bool inverse_spd(const double* a, int n_runtime, double shift, double* b) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
@@ -374,6 +407,7 @@ Decider::Decider(const Model& model, const DecideOptions& options, std::size_t m
   comp_ranks_.assign(n_, 0u);
   lapc_.assign(amat_.size(), 0.0);
   binv_.assign(amat_.size(), 0.0);
+  xinv_.assign(amat_.size(), 0.0);
   sfac_.assign(amat_.size(), 0.0);
   swk_.assign(amat_.size(), 0.0);
   spiv_.assign(n_, 0.0);
@@ -580,8 +614,9 @@ bool Decider::load_inverse(double shift) noexcept {
       const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
       lapc_[ij] = lap_[ij] + (i == j ? c : 0.0);
     }
-  return n_ == 10 ? inverse_spd<10>(lapc_.data(), n_, shift, binv_.data())
-                  : inverse_spd<0>(lapc_.data(), n_, shift, binv_.data());
+  if (n_ == 10) return inverse_spd<10>(lapc_.data(), n_, shift, binv_.data());
+  if (n_ <= 16) return inverse_spd<0>(lapc_.data(), n_, shift, binv_.data());
+  return inverse_ldlt<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
 }
 
 int Decider::factor_unpinned(const int* d, int m) noexcept {

@@ -155,7 +155,7 @@ class Decider {
   // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
   // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
   // pivots' inverses in `spiv_`).
-  std::vector<double> lapc_, binv_, sfac_, swk_, spiv_;
+  std::vector<double> lapc_, binv_, xinv_, sfac_, swk_, spiv_;
   std::vector<int> fac_u_, list_u_;
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
