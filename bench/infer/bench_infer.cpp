@@ -1,6 +1,7 @@
-// Inference latency at N = 10 (issue 4, section 6): the forward pass alone, one certified decision (with and
-// without the rate's eigen-solve), a raw decision, batch throughput, and the exact solver on the same graphs as the
-// baseline of the same run. Uses the shipped model models/n10-ws-k4.json (a 55-128-128-10 MLP).
+// Inference latency at N = 10 (issue 4, section 6): the forward pass alone (and with each dense kernel, the generic
+// one as the baseline), one certified decision (with and without the rate), a raw decision, batch throughput, a
+// fixed pass of decisions for instruction counts, and the exact solver on the same graphs as the baseline of the
+// same run. Uses the shipped model models/n10-ws-k4.json (a 55-128-128-10 MLP).
 //   build-infer/bench/infer/bench_infer --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -40,8 +41,8 @@ const std::vector<pdma::pinning::Graph>& graphs() {
   return g;
 }
 
-void BM_Forward(benchmark::State& state) {
-  const auto& m = model();
+/// Forward passes of `m` over the bench graphs, one per iteration.
+void forward_loop(benchmark::State& state, const pdma::infer::Model& m) {
   std::vector<std::vector<float>> in;
   for (const auto& g : graphs()) {
     in.emplace_back(m.input_size());
@@ -54,6 +55,8 @@ void BM_Forward(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data());
   }
 }
+
+void BM_Forward(benchmark::State& state) { forward_loop(state, model()); }
 BENCHMARK(BM_Forward);
 
 /// The forward pass with each dense kernel (0 generic, 1 avx2, 2 avx512; the same bits, see ForwardKernel): the
@@ -65,22 +68,10 @@ void BM_ForwardKernel(benchmark::State& state) {
     state.SkipWithError("kernel not supported on this CPU");
     return;
   }
-  const auto m = model().with_forward_kernel(kernel);
-  std::vector<std::vector<float>> in;
-  for (const auto& g : graphs()) {
-    in.emplace_back(m.input_size());
-    pdma::pinning::vectorize_laplacian(g, in.back().data());
-  }
-  std::vector<float> out(m.n_agents()), scratch(m.scratch_size());
-  std::size_t k = 0;
-  for (auto _ : state) {
-    m.forward(in[k++ & 4095].data(), out.data(), scratch.data());
-    benchmark::DoNotOptimize(out.data());
-  }
+  forward_loop(state, model().with_forward_kernel(kernel));
   state.SetLabel(std::string(pdma::infer::to_string(kernel)));
 }
 BENCHMARK(BM_ForwardKernel)->DenseRange(0, 2);
-
 
 /// Time is the mean over the 4,096 graphs; counter p50_us is the median single-decision wall time (steady clock
 /// around each call, ~30 ns of clock overhead included), the figure issue 4 asks for.

@@ -113,13 +113,13 @@ void ldlt_solve(const double* f, int n_runtime, double* x) noexcept {
 /// lambda_min of A (symmetric positive definite above `lower`, i.e. A - lower I positive definite) by shifted
 /// inverse iteration: each step solves (A - sigma I) w = u, u <- w / |w|; the Rayleigh quotient rq (>= lambda_min)
 /// and the residual r = |A u - rq u| follow from the solve without a product with A (A u = sigma u + u_prev / |w|).
-/// [rq - r, rq + r] holds an eigenvalue. When the residual falls by less than 5x in a step the shift is raised to
-/// rq - 2 r if A - (rq - 2 r) I still factors (a certified lower bound; each raise costs a factorisation, about
-/// three steps). `certify`: stops at r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), or earlier at the bracket
+/// [rq - r, rq + r] holds an eigenvalue. When the residual falls by less than 20x in a step the shift is raised to
+/// rq - 2 r if A - (rq - 2 r) I still factors (a certified lower bound; a raise costs a factorisation, about three
+/// steps; raising at every step, or only below 5x, ran more instructions on the bench graphs). `certify`: stops at r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), or earlier at the bracket
 /// certificate: once r <= 1e-6 max(1, rq) a factorisation of A - (rq - tol) I is tried, and if it succeeds
-/// lambda_min lies in (rq - tol, rq]. Otherwise (a comparison value, certified later by Decider::finish()): stops at
-/// r <= 1e-9 max(1, rq), where rq is within r^2 / gap of the eigenvalue. Returns rq; NaN when 60 steps do not get
-/// there.
+/// lambda_min lies in (rq - tol, rq]. Otherwise (a value that only ranks candidates; Decider::certify_lambda() tests
+/// the one returned): stops at r <= 1e-6 max(1, rq), where rq is within ~r^2 / gap of the eigenvalue. Returns rq;
+/// NaN when 60 steps do not get there.
 template <int NN>
 double inverse_iteration(const double* a, int n_runtime, double lower, bool certify, double* fa, double* fb,
                          double* u, double* w) noexcept {
