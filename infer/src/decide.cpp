@@ -115,7 +115,8 @@ void ldlt_solve(const double* f, int n_runtime, double* x) noexcept {
 /// and the residual r = |A u - rq u| follow from the solve without a product with A (A u = sigma u + u_prev / |w|).
 /// [rq - r, rq + r] holds an eigenvalue. When the residual falls by less than 20x in a step the shift is raised to
 /// rq - 2 r if A - (rq - 2 r) I still factors (a certified lower bound; a raise costs a factorisation, about three
-/// steps; raising at every step, or only below 5x, ran more instructions on the bench graphs). `certify`: stops at r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), or earlier at the bracket
+/// steps; raising at every step ran 4% more instructions over the bench graphs' decisions, raising below 5x the
+/// same). `certify`: stops at r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), or earlier at the bracket
 /// certificate: once r <= 1e-6 max(1, rq) a factorisation of A - (rq - tol) I is tried, and if it succeeds
 /// lambda_min lies in (rq - tol, rq]. Otherwise (a value that only ranks candidates; Decider::certify_lambda() tests
 /// the one returned): stops at r <= 1e-6 max(1, rq), where rq is within ~r^2 / gap of the eigenvalue. Returns rq;

@@ -33,7 +33,8 @@ struct DecideOptions {
   Decoding decoding = Decoding::certified;
   /// Score threshold; < 0 means the model's own (0.5 unless the file says otherwise).
   float threshold = -1.0f;
-  /// Also compute the rate Gc * lambda_min of the decided set (a symmetric eigen-solve, the costliest step).
+  /// Also compute the rate Gc * lambda_min of the decided set (inverse iteration with a bracket certificate; a
+  /// symmetric eigen-solve when that does not converge). The rate search computes lambda_min either way.
   bool compute_rate = true;
   /// Score-guided cardinality search after the add/drop pass: the most extra Cholesky checks spent on sets smaller
   /// than the add/drop result, one pin fewer first, then fewer while sets are found, never below the proven lower
@@ -45,7 +46,7 @@ struct DecideOptions {
   int search_budget = 128;
   /// Rate search once the cardinality is settled: up to this many other sets of that cardinality, built from the
   /// top-scored agents in order of rank sum, are tested for a larger lambda_min (a Cholesky test of
-  /// L + C Psi - lambda_best I each; an eigen-solve only when one wins); the fastest is kept (0 disables it).
+  /// L + C Psi - lambda_best I each; an inverse iteration only when one wins); the fastest is kept (0 disables it).
   /// Raises the rate towards the optimum of (34).
   int rate_candidates = 12;
   /// Certified decoding: the tests of the cardinality and rate searches as Schur complements on the unpinned
@@ -62,7 +63,8 @@ struct Decision {
   std::vector<std::uint8_t> mask;///< N entries, 1 = pinned
   std::vector<float> scores;     ///< N sigmoid scores from the network
   double rate = 0.0;             ///< Gc * lambda_min(L + C Psi) of `pinning` (1/s); NaN unless compute_rate
-  bool feasible = false;         ///< rate >= rho* (Cholesky check of L + C Psi - mu* I)
+  bool feasible = false;         ///< rate >= rho*: a Cholesky check of L + C Psi - s I at s = mu*, or at s = a
+                                 ///< certified lower bound of lambda_min that is >= mu*
   bool certified = false;        ///< certified decoding produced it and it is feasible
   bool repaired = false;         ///< certified decoding changed the thresholded set (added, dropped or searched)
   double elapsed_s = 0.0;        ///< wall time of the decision (forward pass + decoding + rate), seconds
