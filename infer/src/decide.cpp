@@ -504,8 +504,10 @@ void Decider::decode(const float* scores, Decision& out) {
     out.repaired = false;
     have_lambda_ = false;
   }
-  out.feasible = feasible(mask);
-  if (options_.decoding == Decoding::raw) return;
+  if (options_.decoding == Decoding::raw) {
+    out.feasible = feasible(mask);
+    return;
+  }
   if (options_.decoding == Decoding::guided_exact) {
     decode_exact(out);
     return;
@@ -515,13 +517,13 @@ void Decider::decode(const float* scores, Decision& out) {
 
 /// The add and drop passes of certified decoding, every verdict an N x N LDL^T test: pins the unpinned agents in
 /// score order until rho* holds, then drop_pass(). Sets of fewer pins than component_bound() fail without a test
-/// (the bound is proven), so the add pass pins up to it untested. Expects out.feasible = the verdict of out.mask
-/// (or false when it has fewer pins than the bound); `count` returns the number of pins. False when even all
-/// agents miss rho*.
+/// (the bound is proven), so the add pass pins up to it untested. Starts from out.mask (the thresholded set) and
+/// sets out.feasible; `count` returns the number of pins. False when even all agents miss rho*.
 bool Decider::add_drop(Decision& out, int& count) noexcept {
   std::uint8_t* mask = out.mask.data();
   count = 0;
   for (int i = 0; i < n_; ++i) count += mask[i];
+  out.feasible = count >= component_bound() && feasible(mask);
   for (int r = 0; r < n_ && !out.feasible; ++r) {
     const int a = order_[r];
     if (mask[a]) continue;
@@ -536,7 +538,7 @@ bool Decider::add_drop(Decision& out, int& count) noexcept {
 }
 
 /// Certified decoding with every verdict an N x N LDL^T test (feasible()): the definition decode_fast() follows,
-/// used when decode_fast() cannot finish. Expects out.mask = the thresholded set and out.feasible its verdict.
+/// used when decode_fast() cannot finish. Expects out.mask = the thresholded set.
 void Decider::decode_reference(Decision& out) {
   std::uint8_t* mask = out.mask.data();
   int count = 0;
@@ -678,9 +680,6 @@ bool Decider::decode_fast(Decision& out) {
   if (!(shift_ < c)) return false;
   std::uint8_t* mask = out.mask.data();
   // Add and drop passes: a handful of tests, the N x N LDL^T each (cheaper than computing B for them).
-  int pins = 0;
-  for (int i = 0; i < n; ++i) pins += mask[i];
-  out.feasible = pins >= component_bound() && feasible(mask);
   int count = 0;
   if (!add_drop(out, count)) return false;
   bool schur_used = false;  // a set chosen by a Schur test: certified by the N x N test at the end
@@ -781,15 +780,7 @@ void Decider::decode_exact(Decision& out) {
   std::uint8_t* mask = out.mask.data();
   // Incumbent: the add/drop set (a feasible one bounds k* from above; the solver re-checks it, never trusts it).
   int count = 0;
-  for (int i = 0; i < n_; ++i) count += mask[i];
-  if (!out.feasible)
-    for (int r = 0; r < n_ && !out.feasible; ++r) {
-      if (mask[order_[r]]) continue;
-      mask[order_[r]] = 1;
-      ++count;
-      out.feasible = feasible(mask);
-    }
-  if (out.feasible) drop_pass(mask, count);
+  add_drop(out, count);
   hint_.priority.assign(order_.begin(), order_.end());
   hint_.incumbent.clear();
   if (out.feasible)

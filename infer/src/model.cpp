@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -202,6 +203,7 @@ Model Model::with_forward_kernel(ForwardKernel k) const {
 }
 
 void Model::pack(ForwardKernel k) {
+  static_assert(std::is_same_v<DenseFn, detail::DenseFn>, "Model::DenseFn must match kernels/dense.hpp");
   kernel_ = resolve(k);
   dense_ = kernel_of(kernel_).run;
   const int wide_block = kernel_of(kernel_).wide_block;

@@ -123,6 +123,7 @@ class Model {
   std::vector<PackedLayer> packed_;
   int max_padded_ = 0, max_in_ = 0;
   ForwardKernel kernel_ = ForwardKernel::generic;
+  // detail::DenseFn of src/kernels/dense.hpp (which must not include this header; pack() asserts they match).
   using DenseFn = void (*)(const float*, int, int, int, const float*, float*, float*, const float*, bool,
                            float*) noexcept;
   DenseFn dense_ = nullptr;
