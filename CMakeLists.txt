@@ -23,21 +23,10 @@ include(FeatureSummary)
 include(cmake/pdmaDependencies.cmake)
 include(cmake/pdmaWarnings.cmake)
 
-add_subdirectory(pinning)
-foreach(part generator infer trainer microgrid)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
-    add_subdirectory(${part})
-  endif()
+# The parts, bottom to top (docs/architecture.md): every arrow points to a part added before it.
+foreach(part core pinning infer datafile generator trainer microgrid simulation pipeline cli)
+  add_subdirectory(${part})
 endforeach()
-# Time-domain PDMA simulation (CVODE), built on pdma::microgrid.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/microgrid/sim/CMakeLists.txt)
-  add_subdirectory(microgrid/sim)
-endif()
-# The end-to-end job behind `pdma pipeline` (dataset -> model -> evaluation -> Case 1/2 -> report).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/CMakeLists.txt)
-  add_subdirectory(pipeline)
-endif()
-add_subdirectory(cli)
 
 if(PDMA_BUILD_TESTS)
   enable_testing()

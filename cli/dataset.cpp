@@ -9,10 +9,10 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
-#include "pdma/generator/dataset.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/datafile/dataset.hpp"
 #include "pdma/generator/generate.hpp"
 #include "pdma/generator/inspect.hpp"
-#include "pdma/pinning/error.hpp"
 
 // A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
 namespace pdma::cli::dataset_cmd {

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
 #include "pdma/pinning/solver.hpp"
 
 // A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).

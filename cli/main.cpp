@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "command.hpp"
-#include "pdma/pinning/error.hpp"
-#include "pdma/version.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/core/version.hpp"
 
 namespace pdma::cli {
 namespace {

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "command.hpp"
-#include "pdma/generator/generate.hpp"
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/core/signals.hpp"
 #include "pdma/pipeline/config.hpp"
 #include "pdma/pipeline/pipeline.hpp"
 
@@ -30,7 +30,7 @@ void run(const PipelineArgs& a) {
   if (!fs::exists(a.config))
     throw pdma::InputError(a.config + ": pipeline config not found (run from the repository root, or pass --config)");
   const pdma::pipeline::PipelineConfig config = pdma::pipeline::read_pipeline_config(a.config);
-  pdma::generator::StopOnSignals signals;  // SIGINT/SIGTERM: stop at the next safe point; a second one at once
+  pdma::StopOnSignals signals;  // SIGINT/SIGTERM: stop at the next safe point; a second one at once
   pdma::pipeline::PipelineOptions o;
   o.out_dir = a.out;
   o.force = a.force;

@@ -8,9 +8,9 @@
 #include <string>
 
 #include "command.hpp"
-#include "pdma/generator/generate.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/core/signals.hpp"
 #include "pdma/microgrid/model.hpp"
-#include "pdma/pinning/error.hpp"
 #include "pdma/simulation/simulate.hpp"
 
 // A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
@@ -103,7 +103,7 @@ void run(const Args& a) {
   o.atol = a.atol;
   o.max_step = a.max_step;
   if (!a.quiet) o.log = [](const std::string& s) { std::cerr << "pdma simulate: " << s << '\n'; };
-  pdma::generator::StopOnSignals signals;  // SIGINT/SIGTERM: stop at the next output step, keep the file
+  pdma::StopOnSignals signals;  // SIGINT/SIGTERM: stop at the next output step, keep the file
   o.stop = signals.flag();
   try {
     const sim::SimulateReport r = sim::simulate(o);

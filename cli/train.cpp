@@ -9,9 +9,9 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
-#include "pdma/generator/generate.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/core/signals.hpp"
 #include "pdma/infer/model.hpp"
-#include "pdma/pinning/error.hpp"
 #include "pdma/trainer/trainer.hpp"
 
 // A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
@@ -62,7 +62,7 @@ void run(const TrainArgs& a) {
     throw pdma::InputError(control.checkpoint.string() +
                            ": a checkpoint of an interrupted run exists; pass --resume to continue it or --force to "
                            "start over");
-  pdma::generator::StopOnSignals signals;
+  pdma::StopOnSignals signals;
   control.stop = signals.flag();
   const TrainResult r = train(data, config, progress, control);
   if (r.interrupted) {

@@ -1,16 +1,9 @@
-# pdma::dataset — the one home of the HDF5 dataset format v1 (writer, reader, schema checks, content hash).
-add_library(pdma_dataset STATIC src/dataset.cpp)
-add_library(pdma::dataset ALIAS pdma_dataset)
-set_target_properties(pdma_dataset PROPERTIES EXPORT_NAME dataset)
-target_include_directories(pdma_dataset PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(pdma_dataset PUBLIC pdma::pinning pdma_infer PRIVATE hdf5::hdf5 pdma_internal)
-
 # pdma::generator — configs, the parallel Monte Carlo loop, chunked/resumable writing, MPI sharding and merge.
 add_library(pdma_generator STATIC src/config.cpp src/generate.cpp src/inspect.cpp src/merge.cpp src/run.cpp)
 add_library(pdma::generator ALIAS pdma_generator)
 set_target_properties(pdma_generator PROPERTIES EXPORT_NAME generator)
 target_include_directories(pdma_generator PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(pdma_generator PUBLIC pdma_dataset pdma::json PRIVATE OpenMP::OpenMP_CXX pdma_internal)
+target_link_libraries(pdma_generator PUBLIC pdma::datafile pdma::pinning pdma::core PRIVATE OpenMP::OpenMP_CXX pdma_internal)
 if(PDMA_HAVE_MPI)
   target_link_libraries(pdma_generator PRIVATE MPI::MPI_C)
   # C API only: keep the deprecated MPI C++ bindings out.

@@ -1,6 +1,6 @@
-# pdma::infer — the embeddable inference library (Eigen + nlohmann-json + pdma::pinning). Installed and exported as
+# pdma::infer — the embeddable inference library (Eigen + nlohmann-json + pdma::pinning + pdma::core). Installed and exported as
 # the CMake package `pdma`: find_package(pdma) then target_link_libraries(app PRIVATE pdma::infer).
-file(GLOB PDMA_INFER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+set(PDMA_INFER_SOURCES src/decide.cpp src/model.cpp)
 add_library(pdma_infer STATIC ${PDMA_INFER_SOURCES})
 add_library(pdma::infer ALIAS pdma_infer)
 set_target_properties(pdma_infer PROPERTIES EXPORT_NAME infer OUTPUT_NAME pdma_infer POSITION_INDEPENDENT_CODE ON)
@@ -21,21 +21,24 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILE
   target_compile_definitions(pdma_infer PRIVATE PDMA_INFER_X86_KERNELS)
 endif()
 target_link_libraries(pdma_infer
-  PUBLIC pdma_pinning Eigen3::Eigen nlohmann_json::nlohmann_json
+  PUBLIC pdma::pinning pdma::core Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE $<BUILD_INTERFACE:pdma_internal>)
 
-# ---- install + export (component "pdma_sdk": the library, pdma::pinning which it needs, headers, package files)
+# ---- install + export (component "pdma_sdk": the library, pdma::pinning and pdma::core which it needs, headers,
+# package files)
 include(CMakePackageConfigHelpers)
 set(PDMA_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/pdma)
-# pdma_pinning is defined in pinning/; it is installed here because pdma::infer's package needs it.
-install(TARGETS pdma_infer pdma_pinning EXPORT pdmaTargets
+# pdma_pinning and pdma_core are defined in their own folders; they are installed here because pdma::infer's package
+# needs them.
+install(TARGETS pdma_infer pdma_pinning pdma_core EXPORT pdmaTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT pdma_sdk
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT pdma_sdk
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/ ${PROJECT_SOURCE_DIR}/pinning/include/
+                  ${PROJECT_SOURCE_DIR}/core/include/
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT pdma_sdk FILES_MATCHING PATTERN "*.hpp")
-install(FILES ${PROJECT_BINARY_DIR}/pinning/include/pdma/version.hpp
-  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pdma COMPONENT pdma_sdk)
+install(FILES ${PROJECT_BINARY_DIR}/core/include/pdma/core/version.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pdma/core COMPONENT pdma_sdk)
 install(EXPORT pdmaTargets NAMESPACE pdma:: DESTINATION ${PDMA_CMAKE_DIR} COMPONENT pdma_sdk)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/pdmaConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/pdmaConfig.cmake INSTALL_DESTINATION ${PDMA_CMAKE_DIR})

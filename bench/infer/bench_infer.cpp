@@ -1,4 +1,4 @@
-// Inference latency at N = 10 (issue 4, section 6): the forward pass alone (and with each dense kernel, the generic
+// Inference latency at N = 10: the forward pass alone (and with each dense kernel, the generic
 // one as the baseline), one certified decision (with and without the rate), a raw decision, batch throughput, a
 // fixed pass of decisions for instruction counts, and the exact solver on the same graphs as the baseline of the
 // same run. Uses the shipped model models/n10-ws-k4.json (a 55-128-128-10 MLP).
@@ -74,7 +74,7 @@ void BM_ForwardKernel(benchmark::State& state) {
 BENCHMARK(BM_ForwardKernel)->DenseRange(0, 2);
 
 /// Time is the mean over the 4,096 graphs; counter p50_us is the median single-decision wall time (steady clock
-/// around each call, ~30 ns of clock overhead included), the figure issue 4 asks for.
+/// around each call, ~30 ns of clock overhead included), the latency figure of docs/performance.md.
 void decide_bench(benchmark::State& state, pdma::infer::DecideOptions o) {
   pdma::infer::Decider d(model(), o);
   const auto& g = graphs();

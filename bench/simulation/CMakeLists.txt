@@ -1,2 +1,2 @@
-pdma_add_bench(simulation_bench SOURCES integrator_bench.cpp LIBS pdma::simulation)
-pdma_add_bench(simulate_bench SOURCES simulate_bench.cpp LIBS pdma::simulation)
+pdma_add_bench(bench_integrator SOURCES bench_integrator.cpp LIBS pdma::simulation)
+pdma_add_bench(bench_simulate SOURCES bench_simulate.cpp LIBS pdma::simulation)

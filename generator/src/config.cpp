@@ -5,9 +5,9 @@
 #include <limits>
 #include <stdexcept>
 
-#include "pdma/io/json_reader.hpp"
-#include "pdma/pinning/error.hpp"
-#include "pdma/version.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/core/json_reader.hpp"
+#include "pdma/core/version.hpp"
 
 namespace pdma::generator {
 namespace {

@@ -6,7 +6,7 @@
 #include <limits>
 #include <set>
 
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/random.hpp"
 #include "pdma/pinning/solver.hpp"

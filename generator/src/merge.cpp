@@ -9,9 +9,9 @@
 #include <stdexcept>
 #include <system_error>
 
-#include "pdma/generator/generate.hpp"
 #include "internal.hpp"
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/generator/generate.hpp"
 
 namespace pdma::generator {
 

@@ -10,14 +10,12 @@
 // (complete = 1; contiguous storage, dedupe applied) and the parts directory is removed.
 #include <omp.h>
 
-#include <signal.h>
 
 #include <array>
 #include <atomic>
 #include <chrono>
 #include <future>
 #include <cinttypes>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -29,8 +27,8 @@
 #endif
 
 #include "internal.hpp"
+#include "pdma/core/error.hpp"
 #include "pdma/generator/generate.hpp"
-#include "pdma/pinning/error.hpp"
 
 namespace pdma::generator {
 namespace {
@@ -433,40 +431,5 @@ RunSummary run_generation(const GeneratorConfig& config, const RunOptions& opt) 
   sum.seconds = seconds_since(t_start);
   return sum;
 }
-
-// ---------------------------------------------------------------------------------------------------------------
-// Signals.
-
-namespace {
-std::atomic<bool> g_stop{false};
-volatile std::sig_atomic_t g_signal = 0;
-struct sigaction g_old_int {}, g_old_term {};
-
-extern "C" void pdma_generator_on_signal(int sig) {
-  g_signal = sig;
-  g_stop.store(true);
-  // A second signal of the same kind terminates at once (the run stays resumable: parts are atomic).
-  std::signal(sig, SIG_DFL);
-}
-}  // namespace
-
-StopOnSignals::StopOnSignals() {
-  g_stop.store(false);
-  g_signal = 0;
-  struct sigaction sa {};
-  sa.sa_handler = pdma_generator_on_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;
-  sigaction(SIGINT, &sa, &g_old_int);
-  sigaction(SIGTERM, &sa, &g_old_term);
-}
-
-StopOnSignals::~StopOnSignals() {
-  sigaction(SIGINT, &g_old_int, nullptr);
-  sigaction(SIGTERM, &g_old_term, nullptr);
-}
-
-const std::atomic<bool>* StopOnSignals::flag() const noexcept { return &g_stop; }
-int StopOnSignals::signal() const noexcept { return static_cast<int>(g_signal); }
 
 }  // namespace pdma::generator

@@ -1,4 +1,4 @@
-// Certified decoding (issue 4, section 3): threshold; add by score until rho* holds; drop by reverse score while it
+// Certified decoding: threshold; add by score until rho* holds; drop by reverse score while it
 // holds; optionally a score-guided search for a smaller feasible set among the top-scored agents. Every feasibility
 // verdict is pinning::RateEvaluator's Cholesky test of L + C Psi - mu* I (eq. 33).
 #include "pdma/infer/decide.hpp"
@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
 
 namespace pdma::infer {
 namespace {

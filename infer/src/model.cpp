@@ -13,9 +13,9 @@
 #include <Eigen/Core>
 
 #include "kernels/dense.hpp"
-#include "pdma/infer/sha256.hpp"
-#include "pdma/io/json_reader.hpp"
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/core/json_reader.hpp"
+#include "pdma/core/sha256.hpp"
 #include "pdma/pinning/graph.hpp"
 
 namespace pdma::infer {

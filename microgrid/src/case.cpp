@@ -1,4 +1,4 @@
-// Case files: strict reading (pdma/io/json_reader.hpp), unit conversion to system p.u., validation.
+// Case files: strict reading (pdma/core/json_reader.hpp), unit conversion to system p.u., validation.
 #include "pdma/microgrid/case.hpp"
 
 #include <algorithm>
@@ -10,8 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pdma/io/json_reader.hpp"
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/core/json_reader.hpp"
 
 namespace pdma::microgrid {
 

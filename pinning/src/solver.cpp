@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "pdma/core/error.hpp"
 #include "pdma/pinning/detail/cholesky.hpp"
-#include "pdma/pinning/error.hpp"
 
 namespace pdma::pinning {
 

@@ -5,8 +5,8 @@
 #include <set>
 #include <stdexcept>
 
-#include "pdma/io/json_reader.hpp"
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/core/json_reader.hpp"
 
 namespace pdma::pipeline {
 

@@ -15,10 +15,10 @@
 #include <memory>
 #include <stdexcept>
 
-#include "pdma/generator/dataset.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/datafile/dataset.hpp"
 #include "pdma/generator/generate.hpp"
 #include "pdma/infer/model.hpp"
-#include "pdma/pinning/error.hpp"
 #include "pdma/pipeline/report.hpp"
 #include "pdma/pipeline/stamp.hpp"
 #include "pdma/simulation/plot.hpp"
@@ -424,7 +424,7 @@ PipelineResult run_pipeline(const PipelineConfig& cfg, const PipelineOptions& op
       for (const auto& [name, st] : done) {
         std::string outs = st.key;
         for (const auto& o : st.outputs) outs += o.sha256;
-        in[name] = infer::sha256_hex(outs);
+        in[name] = sha256_hex(outs);
       }
       return in;
     };

@@ -13,10 +13,10 @@
 #include <sstream>
 #include <thread>
 
-#include "pdma/generator/dataset.hpp"
-#include "pdma/infer/sha256.hpp"
+#include "pdma/core/sha256.hpp"
+#include "pdma/core/version.hpp"
+#include "pdma/datafile/dataset.hpp"
 #include "pdma/simulation/integrator.hpp"
-#include "pdma/version.hpp"
 
 namespace pdma::pipeline {
 
@@ -102,7 +102,7 @@ std::string write_report(const ReportContext& c) {
   o << "- load average when the report was written: " << f("%.2f", load[0]) << ", " << f("%.2f", load[1]) << ", "
     << f("%.2f", load[2]) << " (1, 5, 15 min)\n";
   o << "- command: `" << c.command_line << "`\n";
-  o << "- config: `" << cfg.source.string() << "` (SHA-256 of the file " << infer::sha256_hex(c.config_text) << ")\n\n";
+  o << "- config: `" << cfg.source.string() << "` (SHA-256 of the file " << sha256_hex(c.config_text) << ")\n\n";
 
   // ---- steps ----
   o << "## Steps\n\n";

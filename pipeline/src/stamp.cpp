@@ -12,9 +12,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "pdma/infer/sha256.hpp"
-#include "pdma/pinning/error.hpp"
-#include "pdma/version.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/core/sha256.hpp"
+#include "pdma/core/version.hpp"
 
 namespace pdma::pipeline {
 
@@ -39,7 +39,7 @@ std::int64_t mtime_ns_of(const fs::path& p) {
 std::string file_sha256(const fs::path& path) {
   const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd < 0) throw InputError(path.string() + ": cannot be read (" + std::strerror(errno) + ")");
-  infer::Sha256 h;
+  Sha256 h;
   std::vector<char> buf(1 << 20);
   for (;;) {
     const ssize_t n = ::read(fd, buf.data(), buf.size());
@@ -59,7 +59,7 @@ std::string file_sha256(const fs::path& path) {
 std::string step_key(std::string_view step, const nlohmann::json& config, const nlohmann::json& inputs) {
   // nlohmann::json objects keep their keys sorted, so dump() is canonical for equal documents.
   const nlohmann::json doc = {{"step", std::string(step)}, {"config", config}, {"inputs", inputs}, {"pdma", kVersion}};
-  return infer::sha256_hex(doc.dump());
+  return sha256_hex(doc.dump());
 }
 
 FileRecord record_file(const fs::path& out_dir, const std::string& rel) {

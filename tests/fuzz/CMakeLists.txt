@@ -8,7 +8,7 @@ endif()
 
 set(PDMA_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
 # Coverage instrumentation (and the same sanitizers) for the libraries under test too.
-foreach(lib pdma_pinning pdma_infer pdma_microgrid pdma_simulation)
+foreach(lib pdma_core pdma_pinning pdma_infer pdma_microgrid pdma_simulation)
   if(TARGET ${lib})
     target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link ${PDMA_FUZZ_FLAGS})
   endif()

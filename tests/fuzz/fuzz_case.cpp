@@ -4,7 +4,7 @@
 #include <string_view>
 
 #include "fuzz_util.hpp"
-#include "pdma/io/json_reader.hpp"
+#include "pdma/core/json_reader.hpp"
 #include "pdma/microgrid/case.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

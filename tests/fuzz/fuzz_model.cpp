@@ -7,8 +7,8 @@
 #include <string_view>
 
 #include "fuzz_util.hpp"
+#include "pdma/core/json_reader.hpp"
 #include "pdma/infer/model.hpp"
-#include "pdma/io/json_reader.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

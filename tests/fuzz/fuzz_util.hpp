@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
 
 namespace pdma::fuzz {
 

@@ -3,8 +3,8 @@
 
 #include <string>
 
+#include "pdma/core/error.hpp"
 #include "pdma/generator/config.hpp"
-#include "pdma/pinning/error.hpp"
 #include "test_support.hpp"
 
 namespace {

@@ -9,9 +9,9 @@
 #include <thread>
 #include <vector>
 
+#include "../common/process.hpp"
 #include "pdma/generator/generate.hpp"
 #include "test_support.hpp"
-#include "../common/process.hpp"
 
 namespace {
 

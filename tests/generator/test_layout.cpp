@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "pdma/generator/dataset.hpp"
+#include "pdma/datafile/dataset.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "test_support.hpp"
 

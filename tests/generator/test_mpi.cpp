@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "pdma/generator/dataset.hpp"
+#include "pdma/datafile/dataset.hpp"
 #include "test_support.hpp"
 
 namespace {

@@ -1,4 +1,4 @@
-pdma_add_test(infer_tests SOURCES test_sha256.cpp test_model.cpp test_decide.cpp LIBS pdma::infer)
+pdma_add_test(infer_tests SOURCES test_model.cpp test_decide.cpp LIBS pdma::infer)
 pdma_add_test(infer_alloc_tests SOURCES test_alloc.cpp LIBS pdma::infer)
 
 # The installed CMake package: install to a scratch prefix, configure and build tests/infer/consumer against it,

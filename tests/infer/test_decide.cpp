@@ -9,8 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "pdma/core/error.hpp"
 #include "pdma/infer/decide.hpp"
-#include "pdma/pinning/error.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/rate.hpp"
 #include "pdma/pinning/solver.hpp"

@@ -9,9 +9,9 @@
 #include <utility>
 #include <string>
 
+#include "pdma/core/error.hpp"
+#include "pdma/core/json_reader.hpp"
 #include "pdma/infer/model.hpp"
-#include "pdma/io/json_reader.hpp"
-#include "pdma/pinning/error.hpp"
 #include "pdma/pinning/random.hpp"
 #include "test_util.hpp"
 

@@ -12,7 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pdma/io/json_reader.hpp"
+#include "pdma/core/json_reader.hpp"
 #include "pdma/microgrid/case.hpp"
 
 namespace mgtest {

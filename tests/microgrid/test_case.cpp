@@ -5,8 +5,8 @@
 #include <numbers>
 
 #include "helpers.hpp"
+#include "pdma/core/error.hpp"
 #include "pdma/microgrid/case.hpp"
-#include "pdma/pinning/error.hpp"
 
 using namespace pdma::microgrid;
 

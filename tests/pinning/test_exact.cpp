@@ -5,7 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pdma/io/json_reader.hpp"
+#include "pdma/core/json_reader.hpp"
 #include "pdma/pinning/solver.hpp"
 #include "test_util.hpp"
 

@@ -1,5 +1,5 @@
 // Exact solver regression: the same set and the same lambda_min bits as the solver of commit 765172e (recorded in
-// tests/pinning/data/exact_golden.json, 500 seeded degraded WS graphs N = 8..14, three gain settings). Speed work on
+// tests/data/pinning/exact_golden.json, 500 seeded degraded WS graphs N = 8..14, three gain settings). Speed work on
 // the search (storage, evaluation order of the Schur rows, compiler settings) must not move a single bit; the answers
 // themselves are checked against the brute force in test_exact.cpp and test_ga_floor.cpp.
 #include <gtest/gtest.h>
@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pdma/io/json_reader.hpp"
+#include "pdma/core/json_reader.hpp"
 #include "pdma/pinning/solver.hpp"
 #include "pdma/pinning/topology.hpp"
 
@@ -17,7 +17,7 @@ using namespace pdma::pinning;
 
 TEST(ExactGolden, SameSetsAndLambdaBitsAsRecorded) {
   const nlohmann::json ref =
-      pdma::io::read_json_file(std::string(PDMA_SOURCE_DIR) + "/tests/pinning/data/exact_golden.json");
+      pdma::io::read_json_file(std::string(PDMA_SOURCE_DIR) + "/tests/data/pinning/exact_golden.json");
   int checked = 0;
   for (const auto& c : ref.at("cases")) {
     const int n = c.at("n").get<int>();

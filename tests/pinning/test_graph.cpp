@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/random.hpp"
 #include "pdma/pinning/topology.hpp"

@@ -1,7 +1,7 @@
 // GA, greedy and degree solvers; the shared interface; evaluate_set.
 #include <gtest/gtest.h>
 
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
 #include "pdma/pinning/solver.hpp"
 #include "test_util.hpp"
 

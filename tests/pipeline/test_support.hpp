@@ -19,12 +19,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pdma/generator/dataset.hpp"
+#include "../common/process.hpp"
+#include "pdma/datafile/dataset.hpp"
 #include "pdma/infer/model.hpp"
 #include "pdma/pipeline/config.hpp"
 #include "pdma/pipeline/stamp.hpp"
 #include "pdma/simulation/run_file.hpp"
-#include "../common/process.hpp"
 
 namespace pipeline_test {
 

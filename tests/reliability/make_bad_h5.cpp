@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "pdma/datafile/dataset.hpp"
 #include "pdma/generator/config.hpp"
-#include "pdma/generator/dataset.hpp"
 #include "pdma/generator/generate.hpp"
 #include "pdma/simulation/run_file.hpp"
 

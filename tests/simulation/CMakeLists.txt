@@ -1,10 +1,10 @@
 # Tests of pdma::simulation (integrator, scenarios, policy engine, run file, summary, plot).
-pdma_add_test(simulation_integrator_test SOURCES integrator_test.cpp LIBS pdma::simulation)
-pdma_add_test(simulation_scenario_test SOURCES scenario_test.cpp LIBS pdma::simulation)
-pdma_add_test(simulation_policy_test SOURCES policy_test.cpp LIBS pdma::simulation)
-pdma_add_test(simulation_run_test SOURCES run_test.cpp LIBS pdma::simulation)
-pdma_add_test(simulation_summary_test SOURCES summary_test.cpp LIBS pdma::simulation)
-pdma_add_test(simulation_plot_test SOURCES plot_test.cpp LIBS pdma::simulation)
-pdma_add_test(simulation_simulate_test SOURCES simulate_test.cpp LIBS pdma::simulation)
+pdma_add_test(simulation_integrator_tests SOURCES test_integrator.cpp LIBS pdma::simulation)
+pdma_add_test(simulation_scenario_tests SOURCES test_scenario.cpp LIBS pdma::simulation)
+pdma_add_test(simulation_policy_tests SOURCES test_policy.cpp LIBS pdma::simulation)
+pdma_add_test(simulation_run_tests SOURCES test_run.cpp LIBS pdma::simulation)
+pdma_add_test(simulation_summary_tests SOURCES test_summary.cpp LIBS pdma::simulation)
+pdma_add_test(simulation_plot_tests SOURCES test_plot.cpp LIBS pdma::simulation)
+pdma_add_test(simulation_simulate_tests SOURCES test_simulate.cpp LIBS pdma::simulation)
 # The paper's Case 1 and Case 2 on mg38 (278 states, several 6.5 s runs): Release only.
-pdma_add_test(simulation_cases_test SOURCES cases_test.cpp LIBS pdma::simulation LABELS no_sanitize)
+pdma_add_test(simulation_cases_tests SOURCES test_cases.cpp LIBS pdma::simulation LABELS no_sanitize)

@@ -13,7 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pdma/generator/dataset.hpp"
+#include "pdma/datafile/dataset.hpp"
 #include "pdma/infer/model.hpp"
 #include "pdma/pinning/solver.hpp"
 #include "pdma/pinning/topology.hpp"

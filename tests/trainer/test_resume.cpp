@@ -16,9 +16,9 @@
 #include <string>
 #include <thread>
 
-#include "pdma/generator/dataset.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/datafile/dataset.hpp"
 #include "pdma/infer/model.hpp"
-#include "pdma/pinning/error.hpp"
 #include "pdma/pinning/solver.hpp"
 #include "pdma/pinning/topology.hpp"
 #include "pdma/trainer/trainer.hpp"

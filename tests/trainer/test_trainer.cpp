@@ -9,9 +9,9 @@
 #include <set>
 #include <string>
 
+#include "pdma/core/error.hpp"
+#include "pdma/core/json_reader.hpp"
 #include "pdma/infer/decide.hpp"
-#include "pdma/io/json_reader.hpp"
-#include "pdma/pinning/error.hpp"
 #include "pdma/pinning/rate.hpp"
 #include "pdma/pinning/solver.hpp"
 #include "pdma/pinning/topology.hpp"

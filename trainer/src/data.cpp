@@ -1,8 +1,8 @@
 // Dataset files -> TrainingData, through the one home of the format (pdma::dataset).
 #include <string>
 
-#include "pdma/generator/dataset.hpp"
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/datafile/dataset.hpp"
 #include "pdma/trainer/trainer.hpp"
 
 namespace pdma::trainer {

@@ -12,7 +12,7 @@
 
 #include <Eigen/Cholesky>
 
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/solver.hpp"
 

@@ -1,4 +1,4 @@
-// The training loop (issue 4, section 1). Determinism: every random draw comes from Rng(derive_seed(seed, {...}));
+// The training loop. Determinism: every random draw comes from Rng(derive_seed(seed, {...}));
 // a batch is split into `threads` contiguous column blocks whose gradients are summed in block order, so a given
 // seed and thread count always gives the same bytes.
 #include "pdma/trainer/trainer.hpp"
@@ -19,12 +19,12 @@
 
 #include <Eigen/Core>
 
-#include "pdma/infer/sha256.hpp"
-#include "pdma/io/json_reader.hpp"
-#include "pdma/pinning/error.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/core/json_reader.hpp"
+#include "pdma/core/sha256.hpp"
+#include "pdma/core/version.hpp"
 #include "pdma/pinning/random.hpp"
 #include "pdma/trainer/network.hpp"
-#include "pdma/version.hpp"
 
 namespace pdma::trainer {
 namespace {
@@ -444,7 +444,7 @@ std::string run_fingerprint(const TrainingData& data, const TrainerConfig& confi
   nlohmann::json c = config.to_json();
   c.erase("threads");
   const nlohmann::json f = {{"config", c}, {"dataset", data.hash}, {"samples", data.size()}, {"n", data.n_agents}};
-  return infer::sha256_hex(f.dump());
+  return sha256_hex(f.dump());
 }
 
 template <class M>
@@ -738,7 +738,7 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
     layers.push_back(std::move(L));
   }
   // Test indices as a checksum so a user can tell whether two models held out the same graphs.
-  infer::Sha256 split_hash;
+  Sha256 split_hash;
   split_hash.update(split.test.data(), split.test.size() * sizeof(std::uint32_t));
   // The model file holds nothing that depends on the run's timing or thread count: same seed, same bytes.
   nlohmann::json saved_config = config.to_json();

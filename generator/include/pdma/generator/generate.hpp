@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "pdma/datafile/dataset.hpp"
 #include "pdma/generator/config.hpp"
-#include "pdma/generator/dataset.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/solver.hpp"
 
@@ -105,19 +105,6 @@ struct RunSummary {
 /// shared round-robin among ranks and rank 0 merges. Bad input (a foreign or corrupted file, a differing config, an
 /// existing file without --resume/--force) throws pdma::InputError.
 RunSummary run_generation(const GeneratorConfig& config, const RunOptions& options);
-
-/// Installs SIGINT/SIGTERM handlers that set a flag (restored on destruction): a long run stops after its chunk.
-class StopOnSignals {
- public:
-  StopOnSignals();
-  ~StopOnSignals();
-  StopOnSignals(const StopOnSignals&) = delete;
-  StopOnSignals& operator=(const StopOnSignals&) = delete;
-  /// The flag to pass as RunOptions::stop.
-  const std::atomic<bool>* flag() const noexcept;
-  /// The signal that set the flag (0 if none).
-  int signal() const noexcept;
-};
 
 /// Merges shard / part files (format v1, same config, together covering topologies [0, n_topologies) exactly once)
 /// into one complete file `out`, applying dedupe when the config asks for it. Written to "<out>.tmp" and renamed.

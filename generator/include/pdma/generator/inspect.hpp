@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pdma/generator/dataset.hpp"
+#include "pdma/datafile/dataset.hpp"
 
 namespace pdma::generator {
 

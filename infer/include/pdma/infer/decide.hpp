@@ -41,7 +41,7 @@ struct DecideOptions {
   /// bound max(sum over components W of ceil(mu* |W| / C), number of Laplacian eigenvalues below mu*): a set of
   /// that size ends the search without a check (2 of 3 graphs of the n10 distribution). At each cardinality the
   /// subsets of the top-scored agents in order of rank sum (0 disables it). The default meets the certified
-  /// targets of issue 4 on the n10 test set (cardinality-optimal >= 99%, rate ratio >= 0.99); 0 and 0 give the
+  /// targets on the n10 test set (cardinality-optimal >= 99%, rate ratio >= 0.99); 0 and 0 give the
   /// fastest decision (docs/performance.md).
   int search_budget = 128;
   /// Rate search once the cardinality is settled: up to this many other sets of that cardinality, built from the

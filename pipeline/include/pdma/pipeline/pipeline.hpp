@@ -1,4 +1,4 @@
-// The main job (issue 6, section 6): dataset -> test set -> training -> evaluation -> Case 1 / Case 2 runs ->
+// The main job: dataset -> test set -> training -> evaluation -> Case 1 / Case 2 runs ->
 // figures -> report, in OUT (default out/). Every step is skipped when its stamp is up to date (stamp.hpp); a killed
 // or interrupted pipeline resumes where it stopped (the generator resumes inside its dataset, the other steps are
 // redone whole). Layout of OUT and the steps: docs/pipeline.md.

@@ -1,4 +1,4 @@
-// Evaluation of a model on labelled samples (issue 4, section 4): raw and certified decoding against the labels,
+// Evaluation of a model on labelled samples: raw and certified decoding against the labels,
 // per-cardinality breakdown, cardinality confusion, decision latency, batch throughput, and the exact solver's
 // latency on the same graphs.
 #pragma once

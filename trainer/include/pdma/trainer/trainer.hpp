@@ -1,4 +1,4 @@
-// Training the pinning MLP (issue 4, section 1): data in memory, strict config, split by unique graph, mini-batch
+// Training the pinning MLP: data in memory, strict config, split by unique graph, mini-batch
 // Adam(W) on the BCE over the N pin bits, LR schedule, early stopping, and the self-verifying model file.
 #pragma once
 
