@@ -51,6 +51,14 @@ void run(const PipelineArgs& a) {
     pdma::cli::set_exit_code(128 + sig);
     return;
   }
+  if (!a.quiet) {
+    std::fprintf(stderr, "pdma pipeline: the report is %s\n", r.report.string().c_str());
+    if (!r.figures.empty()) {
+      std::fprintf(stderr, "pdma pipeline: the figures are in %s:", r.figures.front().parent_path().string().c_str());
+      for (const auto& f : r.figures) std::fprintf(stderr, " %s", f.filename().string().c_str());
+      std::fprintf(stderr, "\n");
+    }
+  }
   std::printf("%s\n", r.report.string().c_str());
 }
 

@@ -36,7 +36,8 @@ install(TARGETS pdma_infer pdma_pinning pdma_core EXPORT pdmaTargets
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/ ${PROJECT_SOURCE_DIR}/pinning/include/
                   ${PROJECT_SOURCE_DIR}/core/include/
-  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT pdma_sdk FILES_MATCHING PATTERN "*.hpp")
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT pdma_sdk FILES_MATCHING PATTERN "*.hpp"
+  PATTERN "hdf5.hpp" EXCLUDE)  # core's HDF5 helpers serve datafile/ and simulation/ only
 install(FILES ${PROJECT_BINARY_DIR}/core/include/pdma/core/version.hpp
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pdma/core COMPONENT pdma_sdk)
 install(EXPORT pdmaTargets NAMESPACE pdma:: DESTINATION ${PDMA_CMAKE_DIR} COMPONENT pdma_sdk)

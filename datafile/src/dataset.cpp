@@ -17,6 +17,7 @@
 #include <hdf5.h>
 
 #include "pdma/core/error.hpp"
+#include "pdma/core/hdf5.hpp"
 
 namespace pdma::dataset {
 namespace {
@@ -24,49 +25,8 @@ namespace {
 // ---------------------------------------------------------------------------------------------------------------
 // Small RAII and error helpers.
 
-/// Owns one HDF5 identifier and closes it with the matching H5?close.
-class Handle {
- public:
-  Handle() = default;
-  Handle(hid_t id, herr_t (*closer)(hid_t)) : id_(id), closer_(closer) {}
-  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)), closer_(o.closer_) {}
-  Handle& operator=(Handle&& o) noexcept {
-    if (this != &o) {
-      reset();
-      id_ = std::exchange(o.id_, H5I_INVALID_HID);
-      closer_ = o.closer_;
-    }
-    return *this;
-  }
-  ~Handle() { reset(); }
-  hid_t get() const noexcept { return id_; }
-  bool valid() const noexcept { return id_ >= 0; }
-  void reset() noexcept {
-    if (id_ >= 0 && closer_) closer_(id_);
-    id_ = H5I_INVALID_HID;
-  }
-  /// Closes now and reports failure (for files, whose close writes metadata).
-  herr_t close() noexcept {
-    herr_t r = 0;
-    if (id_ >= 0 && closer_) r = closer_(id_);
-    id_ = H5I_INVALID_HID;
-    return r;
-  }
-
- private:
-  hid_t id_ = H5I_INVALID_HID;
-  herr_t (*closer_)(hid_t) = nullptr;
-};
-
-/// HDF5's automatic error printing is turned off once: every failure becomes an exception with context.
-void quiet_hdf5() {
-  static const bool once = [] {
-    H5open();
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    return true;
-  }();
-  (void)once;
-}
+using hdf5::Handle;
+using hdf5::quiet_hdf5;
 
 [[noreturn]] void fail_write(const std::filesystem::path& path, const std::string& what) {
   throw std::runtime_error(path.string() + ": HDF5 write failed: " + what);

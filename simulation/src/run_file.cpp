@@ -14,69 +14,36 @@
 #include <type_traits>
 
 #include "pdma/core/error.hpp"
+#include "pdma/core/hdf5.hpp"
 
 namespace pdma::simulation {
 
 namespace {
 
-// ---- RAII handles -------------------------------------------------------------------------------------------
-class H5Id {
- public:
-  H5Id() = default;
-  H5Id(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
-  H5Id(H5Id&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = -1; }
-  H5Id& operator=(H5Id&& o) noexcept {
-    if (this != &o) {
-      reset();
-      id_ = o.id_;
-      close_ = o.close_;
-      o.id_ = -1;
-    }
-    return *this;
-  }
-  H5Id(const H5Id&) = delete;
-  H5Id& operator=(const H5Id&) = delete;
-  ~H5Id() { reset(); }
-  void reset() {
-    if (id_ >= 0 && close_) close_(id_);
-    id_ = -1;
-  }
-  hid_t get() const noexcept { return id_; }
-  explicit operator bool() const noexcept { return id_ >= 0; }
-
- private:
-  hid_t id_ = -1;
-  herr_t (*close_)(hid_t) = nullptr;
-};
-
-void quiet_hdf5() {
-  static const bool once = [] {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions here, not HDF5 stack dumps
-    return true;
-  }();
-  (void)once;
-}
+// ---- HDF5 helpers ------------------------------------------------------------------------------------------
+using hdf5::Handle;
+using hdf5::quiet_hdf5;
 
 [[noreturn]] void h5fail(const std::string& where, const std::string& what) {
   throw std::runtime_error("run file " + where + ": HDF5 failed to " + what);
 }
 
-H5Id checked(hid_t id, herr_t (*close)(hid_t), const std::string& where, const std::string& what) {
+Handle checked(hid_t id, herr_t (*close)(hid_t), const std::string& where, const std::string& what) {
   if (id < 0) h5fail(where, what);
-  return H5Id(id, close);
+  return Handle(id, close);
 }
 void ok(herr_t e, const std::string& where, const std::string& what) {
   if (e < 0) h5fail(where, what);
 }
 
-H5Id make_group(hid_t parent, const char* name, const std::string& where) {
+Handle make_group(hid_t parent, const char* name, const std::string& where) {
   return checked(H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose, where,
                  std::string("create group ") + name);
 }
 
 // An extendible dataset of `cols` columns (cols = 0: 1-D), chunked by rows.
 struct Series {
-  H5Id dset;
+  Handle dset;
   hid_t type = -1;
   hsize_t cols = 0;  // 0 = 1-D
   hsize_t cols2 = 0; // third dimension (adjacency) or 0
@@ -97,8 +64,8 @@ Series make_series(hid_t parent, const std::string& name, hid_t type, hsize_t co
   const hsize_t row_bytes = std::max<hsize_t>(1, (cols ? cols : 1) * (cols2 ? cols2 : 1)) * H5Tget_size(type);
   hsize_t chunk[3] = {std::max<hsize_t>(1, std::min<hsize_t>(4096, 65536 / row_bytes)), std::max<hsize_t>(cols, 1),
                       std::max<hsize_t>(cols2, 1)};
-  H5Id space = checked(H5Screate_simple(rank, dims, maxdims), H5Sclose, where, "create a dataspace");
-  H5Id plist = checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, where, "create a property list");
+  Handle space = checked(H5Screate_simple(rank, dims, maxdims), H5Sclose, where, "create a dataspace");
+  Handle plist = checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, where, "create a property list");
   ok(H5Pset_chunk(plist.get(), rank, chunk), where, "set the chunking of " + name);
   s.dset = checked(H5Dcreate2(parent, name.c_str(), type, space.get(), H5P_DEFAULT, plist.get(), H5P_DEFAULT),
                    H5Dclose, where, "create dataset " + name);
@@ -110,31 +77,31 @@ void append_rows(Series& s, const void* data, hsize_t nrows, const std::string& 
   const int rank = s.cols == 0 ? 1 : (s.cols2 == 0 ? 2 : 3);
   hsize_t newdims[3] = {s.rows + nrows, s.cols, s.cols2};
   ok(H5Dset_extent(s.dset.get(), newdims), where, "extend " + s.name);
-  H5Id fspace = checked(H5Dget_space(s.dset.get()), H5Sclose, where, "get the dataspace of " + s.name);
+  Handle fspace = checked(H5Dget_space(s.dset.get()), H5Sclose, where, "get the dataspace of " + s.name);
   hsize_t start[3] = {s.rows, 0, 0};
   hsize_t count[3] = {nrows, s.cols, s.cols2};
   ok(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr), where, "select rows");
-  H5Id mspace = checked(H5Screate_simple(rank, count, nullptr), H5Sclose, where, "create a memory dataspace");
+  Handle mspace = checked(H5Screate_simple(rank, count, nullptr), H5Sclose, where, "create a memory dataspace");
   ok(H5Dwrite(s.dset.get(), s.type, mspace.get(), fspace.get(), H5P_DEFAULT, data), where, "write " + s.name);
   s.rows += nrows;
 }
 
 void write_static(hid_t parent, const char* name, hid_t type, const void* data, hsize_t n, const std::string& where) {
-  H5Id space = checked(H5Screate_simple(1, &n, nullptr), H5Sclose, where, "create a dataspace");
-  H5Id d = checked(H5Dcreate2(parent, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose, where,
+  Handle space = checked(H5Screate_simple(1, &n, nullptr), H5Sclose, where, "create a dataspace");
+  Handle d = checked(H5Dcreate2(parent, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose, where,
                    std::string("create dataset ") + name);
   if (n > 0) ok(H5Dwrite(d.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), where, std::string("write ") + name);
 }
 
 void set_attr(hid_t obj, const char* name, hid_t type, const void* value, const std::string& where) {
   if (H5Aexists(obj, name) > 0) ok(H5Adelete(obj, name), where, std::string("replace attribute ") + name);
-  H5Id space = checked(H5Screate(H5S_SCALAR), H5Sclose, where, "create a scalar dataspace");
-  H5Id a = checked(H5Acreate2(obj, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose, where,
+  Handle space = checked(H5Screate(H5S_SCALAR), H5Sclose, where, "create a scalar dataspace");
+  Handle a = checked(H5Acreate2(obj, name, type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose, where,
                    std::string("create attribute ") + name);
   ok(H5Awrite(a.get(), type, value), where, std::string("write attribute ") + name);
 }
 void set_attr(hid_t obj, const char* name, const std::string& text, const std::string& where) {
-  H5Id t = checked(H5Tcopy(H5T_C_S1), H5Tclose, where, "copy a string type");
+  Handle t = checked(H5Tcopy(H5T_C_S1), H5Tclose, where, "copy a string type");
   ok(H5Tset_size(t.get(), std::max<std::size_t>(1, text.size())), where, "size a string type");
   ok(H5Tset_strpad(t.get(), H5T_STR_NULLPAD), where, "pad a string type");
   const std::string v = text.empty() ? std::string(1, '\0') : text;
@@ -158,11 +125,11 @@ constexpr std::size_t kPolicyChars = 8;
 struct RunWriter::Impl {
   std::string where;
   RunMetadata meta;
-  H5Id file, g_dg, g_nodes, g_pin, g_comm, g_dec;
+  Handle file, g_dg, g_nodes, g_pin, g_comm, g_dec;
   Series time, omega, v, p, q, omega_nl, v_nl, node_v, pinned, rate, lambda_min;
   Series comm_time, comm_adj, comm_active;
   Series dec_time, dec_eff, dec_rate, dec_lmin, dec_lat, dec_feas, dec_set, dec_policy, dec_links;
-  H5Id policy_type;
+  Handle policy_type;
   // Buffers (row-major) since the last flush.
   std::vector<double> b_time, b_omega, b_v, b_p, b_q, b_onl, b_vnl, b_node, b_rate, b_lmin;
   std::vector<std::uint8_t> b_pinned;
@@ -174,7 +141,7 @@ struct RunWriter::Impl {
   std::vector<std::int32_t> b_dlinks;
   double last_time = -std::numeric_limits<double>::infinity();
   // The full state at the last set_state(): written by flush() into group `state`.
-  H5Id g_state, d_state_x;
+  Handle g_state, d_state_x;
   bool state_dirty = false;
   double state_t = 0.0;
   Eigen::VectorXd state_x;
@@ -193,7 +160,7 @@ RunWriter::RunWriter(const std::filesystem::path& path, const RunMetadata& meta)
     throw std::invalid_argument("run file: mp and nq need one value per DG (" + std::to_string(n) + ")");
   const hid_t f = H5Fcreate(m.where.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (f < 0) throw InputError(m.where + ": cannot create the run file (is the folder writable?)");
-  m.file = H5Id(f, H5Fclose);
+  m.file = Handle(f, H5Fclose);
   const hid_t root = m.file.get();
   const std::string& w = m.where;
   set_attr(root, "format", std::string("pdma-run"), w);
@@ -403,13 +370,13 @@ void RunWriter::write_state() {
     m.g_state = make_group(m.file.get(), "state", w);
     std::size_t len = 1;
     for (const auto& s : m.state_names) len = std::max(len, s.size());
-    H5Id t = checked(H5Tcopy(H5T_C_S1), H5Tclose, w, "copy a string type");
+    Handle t = checked(H5Tcopy(H5T_C_S1), H5Tclose, w, "copy a string type");
     ok(H5Tset_size(t.get(), len), w, "size a string type");
     ok(H5Tset_strpad(t.get(), H5T_STR_NULLPAD), w, "pad a string type");
     std::vector<char> buf(n * len, '\0');
     for (hsize_t i = 0; i < n; ++i) std::copy(m.state_names[i].begin(), m.state_names[i].end(), buf.begin() + i * len);
     write_static(m.g_state.get(), "names", t.get(), buf.data(), n, w);
-    H5Id space = checked(H5Screate_simple(1, &n, nullptr), H5Sclose, w, "create a dataspace");
+    Handle space = checked(H5Screate_simple(1, &n, nullptr), H5Sclose, w, "create a dataspace");
     m.d_state_x = checked(H5Dcreate2(m.g_state.get(), "x", H5T_NATIVE_DOUBLE, space.get(), H5P_DEFAULT, H5P_DEFAULT,
                                      H5P_DEFAULT), H5Dclose, w, "create dataset state/x");
   }
@@ -471,7 +438,7 @@ namespace {
 
 struct Reader {
   std::string where;
-  H5Id file;
+  Handle file;
   bool lenient = false;  // incomplete file: a series may have more rows than `time` (killed inside a flush)
   bool rows_ok(hsize_t got, hsize_t want) const { return got == want || (lenient && got > want); }
 
@@ -492,8 +459,8 @@ struct Reader {
 
   std::string attr_string(const char* name) const {
     if (!has_attr(name)) bad(std::string("attribute '") + name + "' is missing (not a complete pdma run file?)");
-    H5Id a = checked(H5Aopen(file.get(), name, H5P_DEFAULT), H5Aclose, where, std::string("open attribute ") + name);
-    H5Id t = checked(H5Aget_type(a.get()), H5Tclose, where, "get an attribute type");
+    Handle a = checked(H5Aopen(file.get(), name, H5P_DEFAULT), H5Aclose, where, std::string("open attribute ") + name);
+    Handle t = checked(H5Aget_type(a.get()), H5Tclose, where, "get an attribute type");
     if (H5Tget_class(t.get()) != H5T_STRING || H5Tis_variable_str(t.get()) > 0)
       bad(std::string("attribute '") + name + "' is not a fixed-length string");
     const std::size_t size = H5Tget_size(t.get());
@@ -507,7 +474,7 @@ struct Reader {
       if (required) bad(std::string("attribute '") + name + "' is missing");
       return fallback;
     }
-    H5Id a = checked(H5Aopen(file.get(), name, H5P_DEFAULT), H5Aclose, where, std::string("open attribute ") + name);
+    Handle a = checked(H5Aopen(file.get(), name, H5P_DEFAULT), H5Aclose, where, std::string("open attribute ") + name);
     T v{};
     ok(H5Aread(a.get(), type, &v), where, std::string("read attribute ") + name);
     return v;
@@ -516,8 +483,8 @@ struct Reader {
   // Reads a dataset of rank 1..3 into a flat buffer; dims returned. `cols` checks the trailing dimensions.
   template <class T> std::vector<T> data(const char* path, hid_t memtype, std::vector<hsize_t>& dims) const {
     if (!has(path)) bad(std::string("dataset '") + path + "' is missing");
-    H5Id d = checked(H5Dopen2(file.get(), path, H5P_DEFAULT), H5Dclose, where, std::string("open ") + path);
-    H5Id s = checked(H5Dget_space(d.get()), H5Sclose, where, "get a dataspace");
+    Handle d = checked(H5Dopen2(file.get(), path, H5P_DEFAULT), H5Dclose, where, std::string("open ") + path);
+    Handle s = checked(H5Dget_space(d.get()), H5Sclose, where, "get a dataspace");
     const int rank = H5Sget_simple_extent_ndims(s.get());
     if (rank < 1 || rank > 3) bad(std::string("dataset '") + path + "' has an unexpected rank");
     dims.assign(static_cast<std::size_t>(rank), 0);
@@ -563,7 +530,7 @@ void open_for_reading(Reader& r, const std::filesystem::path& path) {
   if (H5Fis_hdf5(r.where.c_str()) <= 0) throw InputError(r.where + ": not an HDF5 file");
   const hid_t f = H5Fopen(r.where.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f < 0) throw InputError(r.where + ": cannot be opened as an HDF5 file");
-  r.file = H5Id(f, H5Fclose);
+  r.file = Handle(f, H5Fclose);
 }
 
 }  // namespace
@@ -666,7 +633,7 @@ RunData read_run(const std::filesystem::path& path) {
     auto dn = r.data<std::int32_t>("decisions/n_links", H5T_NATIVE_INT32, dims);
     auto ds = r.data<std::uint8_t>("decisions/set", H5T_NATIVE_UINT8, dims);
     if (!r.rows_ok(df.size(), D) || !r.rows_ok(dn.size(), D) || !r.rows_ok(ds.size(), D * n)) r.bad("the datasets of 'decisions' differ in length");
-    H5Id pt = checked(H5Tcopy(H5T_C_S1), H5Tclose, r.where, "copy a string type");
+    Handle pt = checked(H5Tcopy(H5T_C_S1), H5Tclose, r.where, "copy a string type");
     H5Tset_size(pt.get(), kPolicyChars);
     H5Tset_strpad(pt.get(), H5T_STR_NULLPAD);
     auto dp = r.data<char>("decisions/policy", pt.get(), dims);
@@ -706,8 +673,8 @@ StateSnapshot read_state(const std::filesystem::path& path) {
   if (dims.size() != 1) r.bad("dataset 'state/x' must be 1-D");
   out.x = Eigen::Map<Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
   {
-    H5Id d = checked(H5Dopen2(r.file.get(), "state/names", H5P_DEFAULT), H5Dclose, r.where, "open state/names");
-    H5Id t = checked(H5Dget_type(d.get()), H5Tclose, r.where, "get a dataset type");
+    Handle d = checked(H5Dopen2(r.file.get(), "state/names", H5P_DEFAULT), H5Dclose, r.where, "open state/names");
+    Handle t = checked(H5Dget_type(d.get()), H5Tclose, r.where, "get a dataset type");
     if (H5Tget_class(t.get()) != H5T_STRING || H5Tis_variable_str(t.get()) > 0)
       r.bad("dataset 'state/names' is not of fixed-length strings");
     const std::size_t len = H5Tget_size(t.get());
@@ -720,9 +687,9 @@ StateSnapshot read_state(const std::filesystem::path& path) {
       out.names.push_back(std::move(name));
     }
   }
-  H5Id g = checked(H5Gopen2(r.file.get(), "state", H5P_DEFAULT), H5Gclose, r.where, "open group state");
+  Handle g = checked(H5Gopen2(r.file.get(), "state", H5P_DEFAULT), H5Gclose, r.where, "open group state");
   if (H5Aexists(g.get(), "time") > 0) {
-    H5Id a = checked(H5Aopen(g.get(), "time", H5P_DEFAULT), H5Aclose, r.where, "open attribute state.time");
+    Handle a = checked(H5Aopen(g.get(), "time", H5P_DEFAULT), H5Aclose, r.where, "open attribute state.time");
     ok(H5Aread(a.get(), H5T_NATIVE_DOUBLE, &out.time), r.where, "read attribute state.time");
   }
   if (!out.x.allFinite()) r.bad("dataset 'state/x' has a non-finite entry");

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,7 @@ struct PipelineResult {
   bool interrupted = false;  ///< stopped through PipelineOptions::stop; rerun to continue
   std::string interrupted_step;
   std::filesystem::path report;
+  std::vector<std::filesystem::path> figures;  ///< the PNG files of the figures step (empty without one)
 };
 
 /// The step names of `config`, in order: dataset, test_set, train, evaluate, run:<name>..., figures, report.

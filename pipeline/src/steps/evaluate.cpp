@@ -1,0 +1,66 @@
+// The evaluate step: the fresh model on the independent test set (pdma::trainer::evaluate).
+#include <string>
+
+#include "../step.hpp"
+#include "pdma/core/format.hpp"
+#include "pdma/infer/model.hpp"
+#include "pdma/trainer/evaluate.hpp"
+#include "pdma/trainer/trainer.hpp"
+
+namespace pdma::pipeline::detail {
+namespace {
+
+using nlohmann::json;
+
+class EvaluateStep final : public Step {
+ public:
+  explicit EvaluateStep(const PipelineConfig& config) : cfg_(config) {}
+
+  std::string name() const override { return "evaluate"; }
+  json config() const override {
+    const EvaluateSettings& e = cfg_.evaluate;
+    return {{"max_samples", e.max_samples},
+            {"latency_samples", e.latency_samples},
+            {"solver_samples", e.solver_samples},
+            {"search_budget", e.search_budget},
+            {"rate_candidates", e.rate_candidates}};
+  }
+  json inputs(const StepContext& ctx) const override {
+    return {{"model", ctx.output_hash("train", kModelFile)}, {"test_set", ctx.dataset_hash("test_set")}};
+  }
+
+  StepResult run(const StepContext& ctx, bool) const override {
+    const infer::Model model = infer::load_model(ctx.out / kModelFile);
+    const trainer::TrainingData data = trainer::load_dataset(ctx.out / kTestFile, cfg_.evaluate.max_samples);
+    trainer::EvaluateOptions eo;
+    eo.max_samples = cfg_.evaluate.max_samples;
+    eo.latency_samples = cfg_.evaluate.latency_samples;
+    eo.solver_samples = cfg_.evaluate.solver_samples;
+    eo.certified.search_budget = cfg_.evaluate.search_budget;
+    eo.certified.rate_candidates = cfg_.evaluate.rate_candidates;
+    const trainer::EvaluationReport er = trainer::evaluate(model, data, eo);
+    const json j = trainer::to_json(er);
+    write_file_atomic(ctx.out / "eval/evaluation.json", j.dump(2) + "\n");
+    write_file_atomic(ctx.out / "eval/evaluation.txt", trainer::to_text(er));
+    StepResult r;
+    r.outputs = {"eval/evaluation.json", "eval/evaluation.txt"};
+    r.info = j;
+    return r;
+  }
+
+  std::string brief(const StepContext&, const json& i) const override {
+    return "certified feasible " + format_fixed(i.at("certified").at("feasible").get<double>(), 4) +
+           ", raw exact set " + format_fixed(i.at("raw").at("exact_set").get<double>(), 4);
+  }
+
+ private:
+  const PipelineConfig& cfg_;
+};
+
+}  // namespace
+
+std::unique_ptr<Step> make_evaluate_step(const PipelineConfig& config) {
+  return std::make_unique<EvaluateStep>(config);
+}
+
+}  // namespace pdma::pipeline::detail
