@@ -76,7 +76,7 @@ void run(const TrainArgs& a) {
     pdma::cli::set_exit_code(128 + (signals.signal() > 0 ? signals.signal() : 2));
     return;
   }
-  pdma::infer::save_model(r.model, out);
+  pdma::infer::save_model(*r.model, out);
   write_history_csv(r.history, history_path(out));
   (void)pdma::infer::load_model(out);  // the written file verifies itself (hash, test vectors)
   std::filesystem::remove(control.checkpoint);  // the run is complete: nothing left to resume

@@ -65,7 +65,7 @@ TrainerConfig small_config() {
   return c;
 }
 
-std::string model_bytes(const TrainResult& r) { return infer::model_to_json(r.model).dump(); }
+std::string model_bytes(const TrainResult& r) { return infer::model_to_json(r.model.value()).dump(); }
 
 }  // namespace
 
@@ -83,6 +83,7 @@ TEST(Resume, StoppedAfterAnyBatchThenResumedGivesTheSameBytes) {
     c.stop_after = [stop_at](long long batches) { return batches >= stop_at; };
     const TrainResult first = train(data, config, {}, c);
     ASSERT_TRUE(first.interrupted) << stop_at;
+    EXPECT_FALSE(first.model.has_value()) << "an interrupted run has no model";
     ASSERT_TRUE(fs::exists(c.checkpoint));
     // A second interruption after 2 more batches, then to the end (with another thread count).
     TrainControl c2 = c;
@@ -96,6 +97,7 @@ TEST(Resume, StoppedAfterAnyBatchThenResumedGivesTheSameBytes) {
     two.threads = 2;
     const TrainResult last = train(data, second.interrupted ? two : config, {}, c3);
     ASSERT_FALSE(last.interrupted);
+    ASSERT_TRUE(last.model.has_value());
     EXPECT_TRUE(last.resumed);
     EXPECT_EQ(model_bytes(last), reference) << "stopped after batch " << stop_at;
   }

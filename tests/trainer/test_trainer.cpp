@@ -97,8 +97,8 @@ TEST(Trainer, LearnsASyntheticTask) {
   EXPECT_GE(test_exact, 0.95) << r.metrics.dump();
   EXPECT_GE(r.metrics["test"]["bit_accuracy"].get<double>(), 0.99);
   EXPECT_LT(r.history.back().train_loss, r.history.front().train_loss);
-  EXPECT_EQ(r.model.n_agents(), 6);
-  EXPECT_LT(r.model.test_vector_error(), 1e-5);
+  EXPECT_EQ(r.model->n_agents(), 6);
+  EXPECT_LT(r.model->test_vector_error(), 1e-5);
 }
 
 TEST(Trainer, SameSeedGivesTheSameModelBytesForAnyThreadCount) {
@@ -106,12 +106,12 @@ TEST(Trainer, SameSeedGivesTheSameModelBytesForAnyThreadCount) {
   TrainerConfig c = small_config();
   c.epochs = 4;
   // Same bytes for the same seed whatever the thread count (gradients are summed over fixed blocks).
-  const std::string a = infer::model_to_json(train(data, c).model).dump();
-  EXPECT_EQ(a, infer::model_to_json(train(data, c).model).dump());
+  const std::string a = infer::model_to_json(train(data, c).model.value()).dump();
+  EXPECT_EQ(a, infer::model_to_json(train(data, c).model.value()).dump());
   c.threads = 1;
-  EXPECT_EQ(a, infer::model_to_json(train(data, c).model).dump());
+  EXPECT_EQ(a, infer::model_to_json(train(data, c).model.value()).dump());
   c.seed = 6;
-  EXPECT_NE(a, infer::model_to_json(train(data, c).model).dump());
+  EXPECT_NE(a, infer::model_to_json(train(data, c).model.value()).dump());
 }
 
 TEST(Trainer, SplitsByUniqueGraph) {
@@ -167,7 +167,7 @@ TEST(Trainer, ModelFileRoundTripAndHistory) {
   const TrainResult r = train(data, c);
   fs::create_directories(PDMA_TEST_TMP);
   const fs::path p = fs::path(PDMA_TEST_TMP) / "trained.json";
-  infer::save_model(r.model, p);
+  infer::save_model(r.model.value(), p);
   write_history_csv(r.history, history_path(p));
   const infer::Model back = infer::load_model(p);  // hash and test vectors verified
   EXPECT_EQ(back.training()["dataset"]["name"], "exact");
@@ -202,7 +202,7 @@ TEST(Evaluate, LabelMarginsAgreeWithABruteForceAndFindSymmetricTies) {
   const TrainResult trained = train(data, c);
   EvaluateOptions eo;
   eo.latency_samples = 0;
-  const EvaluationReport rep = evaluate(trained.model, data, eo);
+  const EvaluationReport rep = evaluate(trained.model.value(), data, eo);
 
   // Independent margins: a full eigen-solve of every set of the label's cardinality.
   const int n = 7;

@@ -7,6 +7,23 @@
 
 namespace pdma::trainer {
 
+void TrainingData::check() const {
+  const std::size_t s = size();
+  if (n_agents < 1) throw std::invalid_argument("training data: n_agents must be >= 1");
+  if (laplacian.size() != s * static_cast<std::size_t>(input_size()) || pinning.size() != s * n_agents ||
+      cardinality.size() != s || (!optimal.empty() && optimal.size() != s))
+    throw std::invalid_argument("training data: column lengths disagree with " + std::to_string(s) + " samples");
+}
+
+void TrainingData::truncate(std::size_t count) {
+  if (count >= size()) return;
+  laplacian.resize(count * input_size());
+  pinning.resize(count * n_agents);
+  rate.resize(count);
+  cardinality.resize(count);
+  if (!optimal.empty()) optimal.resize(count);
+}
+
 TrainingData load_dataset(const std::filesystem::path& path, std::size_t max_samples) {
   dataset::DatasetReader reader(path);
   const dataset::Attributes& a = reader.attributes();

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -112,14 +113,14 @@ Split split_by_graph(const TrainingData& data, double validation_fraction, doubl
 std::vector<float> make_targets(const TrainingData& data, TargetKind kind, double label_weight);
 
 struct TrainResult {
-  infer::Model model;
+  std::optional<infer::Model> model;  ///< the trained model; empty when the run was interrupted
   std::vector<EpochLog> history;
   Split split;
   int best_epoch = 0;
   nlohmann::json metrics;      ///< final validation and test metrics (also in model.training())
   double train_seconds = 0;         ///< wall time of train()
   double train_samples_per_s = 0;   ///< training samples per second over all epochs (forward + backward + update)
-  /// Stopped by TrainControl before the end: `model` is not set, the checkpoint holds the state to resume from.
+  /// Stopped by TrainControl before the end: `model` is empty, the checkpoint holds the state to resume from.
   bool interrupted = false;
   bool resumed = false;             ///< started from a checkpoint
 };
