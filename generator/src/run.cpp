@@ -200,105 +200,131 @@ bool mpi_available() noexcept {
 #endif
 }
 
-RunSummary run_generation(const GeneratorConfig& config, const RunOptions& opt) {
-  const auto t_start = Clock::now();
-  config.validate();
-  Comm comm;
-  RunSummary sum;
-  sum.ranks = comm.size();
-  sum.rank = comm.rank();
-  sum.threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
-  const std::filesystem::path& out = opt.out;
-  const std::filesystem::path parts = parts_dir_of(out);
-  const std::int64_t n_chunks = config.n_chunks();
+namespace {
 
-  Start start = Start::fresh;
-  collectively(comm, [&] { start = precheck(config, opt); });
-  if (start == Start::already_complete) {
-    // A run killed after the merge had replaced the file but before it removed the parts: they are not needed.
-    if (comm.rank() == 0) {
-      std::error_code ec;
-      std::filesystem::remove_all(parts, ec);
-    }
-    const dataset::DatasetReader r(out);
-    sum.samples = r.n_samples();
-    sum.topologies_done = config.n_topologies;
-    sum.complete = true;
-    sum.already_complete = true;
-    sum.content_hash = r.content_hash();
-    sum.seconds = seconds_since(t_start);
-    return sum;
+/// One invocation of run_generation, as its phases: start (pre-checks, the parts folder and the empty index, the
+/// parts a resumed run already has), the chunk loop (each chunk computed while the previous one is written), and
+/// the merge of the parts into the canonical file. Rank 0 of an MPI job also keeps <out> as the virtual index.
+class GenerationRun {
+ public:
+  GenerationRun(const GeneratorConfig& config, const RunOptions& opt)
+      : config_(config), opt_(opt), out_(opt.out), parts_(parts_dir_of(opt.out)), n_chunks_(config.n_chunks()),
+        part_rows_(static_cast<std::size_t>(n_chunks_), -1), gen_(config),
+        buffers_{dataset::Rows(config.n_agents), dataset::Rows(config.n_agents)} {
+    sum_.ranks = comm_.size();
+    sum_.rank = comm_.rank();
+    sum_.threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
   }
 
-  dataset::Attributes index_attrs = config.attributes();
-  std::error_code ec;
-  if (comm.rank() == 0) {
-    collectively(comm, [&] {
-      if (start == Start::fresh) {
-        std::filesystem::remove(out, ec);
-        std::filesystem::remove_all(parts, ec);
+  RunSummary run() {
+    if (!start()) return finished();
+    const bool stopped = generate_chunks();
+    if (stopped) {
+      sum_.interrupted = true;
+      sum_.samples = totals_[1];
+      return finished();
+    }
+    merge_parts();
+    sum_.complete = true;
+    return finished();
+  }
+
+ private:
+  /// Pre-checks and prepares the parts folder; false when the dataset is already complete (summary filled in).
+  bool start() {
+    Start start = Start::fresh;
+    collectively(comm_, [&] { start = precheck(config_, opt_); });
+    if (start == Start::already_complete) {
+      // A run killed after the merge had replaced the file but before it removed the parts: they are not needed.
+      if (comm_.rank() == 0) {
+        std::error_code ec;
+        std::filesystem::remove_all(parts_, ec);
       }
-      std::filesystem::create_directories(parts, ec);
-      if (ec) throw InputError(parts.string() + ": cannot create the parts directory: " + ec.message());
+      const dataset::DatasetReader r(out_);
+      sum_.samples = r.n_samples();
+      sum_.topologies_done = config_.n_topologies;
+      sum_.complete = true;
+      sum_.already_complete = true;
+      sum_.content_hash = r.content_hash();
+      return false;
+    }
+    create_parts_folder(start);
+    adopt_existing_parts(start);
+    return true;
+  }
+
+  /// Rank 0: a fresh run starts from an empty parts folder and an empty index.
+  void create_parts_folder(Start start) {
+    index_attrs_ = config_.attributes();
+    if (comm_.rank() != 0) {
+      collectively(comm_, [] {});
+      return;
+    }
+    collectively(comm_, [&] {
+      std::error_code ec;
       if (start == Start::fresh) {
-        index_attrs.shard_first_topology = 0;
-        index_attrs.shard_n_topologies = 0;
-        dataset::write_virtual_index(out, index_attrs, {});
+        std::filesystem::remove(out_, ec);
+        std::filesystem::remove_all(parts_, ec);
+      }
+      std::filesystem::create_directories(parts_, ec);
+      if (ec) throw InputError(parts_.string() + ": cannot create the parts directory: " + ec.message());
+      if (start == Start::fresh) {
+        index_attrs_.shard_first_topology = 0;
+        index_attrs_.shard_n_topologies = 0;
+        dataset::write_virtual_index(out_, index_attrs_, {});
       }
     });
-  } else {
-    collectively(comm, [] {});
   }
 
-  // Existing parts (resume): each rank validates its own chunks; stale temporaries are removed.
-  std::vector<std::int64_t> part_rows(static_cast<std::size_t>(n_chunks), -1);
-  std::int64_t my_topologies = 0, my_samples = 0;
-  collectively(comm, [&] {
-    for (std::int64_t c = comm.rank(); c < n_chunks; c += comm.size()) {
-      const std::filesystem::path p = parts / part_name(c);
-      std::filesystem::remove(p.string() + ".tmp", ec);
-      if (start == Start::resume && std::filesystem::exists(p, ec)) {
-        part_rows[static_cast<std::size_t>(c)] = validate_part(p, config, c);
-        my_topologies += std::min<std::int64_t>(config.chunk_size, config.n_topologies - c * config.chunk_size);
-        my_samples += part_rows[static_cast<std::size_t>(c)];
+  /// Resume: each rank validates the parts of its own chunks; stale temporaries are removed.
+  void adopt_existing_parts(Start start) {
+    std::int64_t my_topologies = 0, my_samples = 0;
+    collectively(comm_, [&] {
+      std::error_code ec;
+      for (std::int64_t c = comm_.rank(); c < n_chunks_; c += comm_.size()) {
+        const std::filesystem::path p = parts_ / part_name(c);
+        std::filesystem::remove(p.string() + ".tmp", ec);
+        if (start == Start::resume && std::filesystem::exists(p, ec)) {
+          part_rows_[static_cast<std::size_t>(c)] = validate_part(p, config_, c);
+          my_topologies += std::min<std::int64_t>(config_.chunk_size, config_.n_topologies - c * config_.chunk_size);
+          my_samples += part_rows_[static_cast<std::size_t>(c)];
+        }
       }
-    }
-  });
+    });
+    totals_[0] = my_topologies;
+    totals_[1] = my_samples;
+    comm_.sum(totals_, 2);  // all ranks: topologies and samples done
+    topologies_at_start_ = totals_[0];
+    samples_at_start_ = totals_[1];
+  }
 
-  // Rank 0 keeps <out> as the virtual index of the finished prefix of chunks.
-  std::int64_t index_prefix = -1;  // chunks [0, index_prefix) are in the current index
-  auto update_index = [&] {
+  /// Rank 0: rewrites <out> as the virtual index of the finished prefix of chunks (when that prefix grew).
+  void update_index() {
+    std::error_code ec;
     std::int64_t c = 0;
     std::vector<dataset::IndexPart> list;
-    for (; c < n_chunks; ++c) {
-      auto& rows = part_rows[static_cast<std::size_t>(c)];
-      const std::filesystem::path p = parts / part_name(c);
+    for (; c < n_chunks_; ++c) {
+      auto& rows = part_rows_[static_cast<std::size_t>(c)];
+      const std::filesystem::path p = parts_ / part_name(c);
       if (rows < 0) {
         if (!std::filesystem::exists(p, ec)) break;
         rows = dataset::DatasetReader(p).n_samples();  // another rank's finished part (renamed atomically)
       }
-      list.push_back({out.filename().string() + ".parts/" + part_name(c), rows});
+      list.push_back({out_.filename().string() + ".parts/" + part_name(c), rows});
     }
-    if (c == index_prefix) return;
-    index_prefix = c;
-    index_attrs.shard_first_topology = 0;
-    index_attrs.shard_n_topologies = std::min<std::int64_t>(c * config.chunk_size, config.n_topologies);
-    dataset::write_virtual_index(out, index_attrs, list);
-  };
+    if (c == index_prefix_) return;
+    index_prefix_ = c;
+    index_attrs_.shard_first_topology = 0;
+    index_attrs_.shard_n_topologies = std::min<std::int64_t>(c * config_.chunk_size, config_.n_topologies);
+    dataset::write_virtual_index(out_, index_attrs_, list);
+  }
 
-  ChunkGenerator gen(config);
-  // Two buffers: chunk k is written (HDF5, fsync, rename, index) by a writer thread while chunk k+1 is computed.
-  std::array<dataset::Rows, 2> buffers = {dataset::Rows(config.n_agents), dataset::Rows(config.n_agents)};
-  int current = 0;
-  std::future<void> pending;
-  auto wait_pending = [&] {
-    if (pending.valid()) pending.get();  // rethrows the writer's exception
-  };
-  auto write_part = [&](std::int64_t c, std::int64_t first, std::int64_t count, const dataset::Rows& rows) {
-    dataset::Attributes pa = config.attributes();
+  /// Writes chunk c as a complete part (temporary file, rename, directory fsync), then updates the index.
+  void write_part(std::int64_t c, std::int64_t first, std::int64_t count, const dataset::Rows& rows) {
+    dataset::Attributes pa = config_.attributes();
     pa.shard_first_topology = first;
     pa.shard_n_topologies = count;
-    const std::filesystem::path p = parts / part_name(c);
+    const std::filesystem::path p = parts_ / part_name(c);
     const std::filesystem::path tmp = p.string() + ".tmp";
     {
       dataset::DatasetWriter w(tmp, pa);
@@ -308,128 +334,154 @@ RunSummary run_generation(const GeneratorConfig& config, const RunOptions& opt) 
     }
     std::filesystem::rename(tmp, p);
     sync_directory(p);
-    part_rows[static_cast<std::size_t>(c)] = static_cast<std::int64_t>(rows.size());
-    if (comm.rank() == 0) update_index();
-  };
-  std::int64_t totals[2] = {my_topologies, my_samples};  // all ranks: topologies and samples done
-  comm.sum(totals, 2);
-  const std::int64_t topologies_at_start = totals[0];
-  const std::int64_t samples_at_start = totals[1];
-  const auto t_loop = Clock::now();
-  auto last_report = Clock::now() - std::chrono::hours(1);
+    part_rows_[static_cast<std::size_t>(c)] = static_cast<std::int64_t>(rows.size());
+    if (comm_.rank() == 0) update_index();
+  }
 
-  // Progress (rank 0): `topologies_done` / `samples_done` over all ranks.
-  auto report = [&](std::int64_t topologies_done, std::int64_t samples_done, bool force_report) {
-    if (!opt.on_progress || comm.rank() != 0) return;
-    if (!force_report && seconds_since(last_report) < opt.progress_interval_s) return;
-    last_report = Clock::now();
+  /// Waits for the writer thread of the previous chunk (rethrows its exception).
+  void wait_pending() {
+    if (pending_.valid()) pending_.get();
+  }
+
+  /// Progress (rank 0): `topologies_done` / `samples_done` over all ranks, at most every progress_interval_s.
+  void report(std::int64_t topologies_done, std::int64_t samples_done, bool force_report) {
+    if (!opt_.on_progress || comm_.rank() != 0) return;
+    if (!force_report && seconds_since(last_report_) < opt_.progress_interval_s) return;
+    last_report_ = Clock::now();
     Progress p;
     p.topologies_done = topologies_done;
-    p.n_topologies = config.n_topologies;
+    p.n_topologies = config_.n_topologies;
     p.samples_done = samples_done;
-    p.samples_this_run = samples_done - samples_at_start;
-    p.elapsed_s = seconds_since(t_loop);
+    p.samples_this_run = samples_done - samples_at_start_;
+    p.elapsed_s = seconds_since(t_loop_);
     p.samples_per_s = p.elapsed_s > 0 ? static_cast<double>(p.samples_this_run) / p.elapsed_s : 0.0;
-    const std::int64_t new_topologies = topologies_done - topologies_at_start;
+    const std::int64_t new_topologies = topologies_done - topologies_at_start_;
     if (new_topologies > 0 && p.elapsed_s > 0)
-      p.eta_s = p.elapsed_s * static_cast<double>(config.n_topologies - topologies_done) /
+      p.eta_s = p.elapsed_s * static_cast<double>(config_.n_topologies - topologies_done) /
                 static_cast<double>(new_topologies);
-    opt.on_progress(p);
-  };
-  if (comm.rank() == 0) {
+    opt_.on_progress(p);
+  }
+
+  /// Runs `f`; in an MPI job a failure on this rank aborts the whole job (no rank is left waiting).
+  template <class F>
+  void or_abort_job(F&& f) {
     try {
-      update_index();
+      f();
     } catch (const std::exception& e) {
-      if (comm.size() > 1) comm.abort_job(e.what());
+      if (comm_.size() > 1) comm_.abort_job(e.what());
       throw;
     }
   }
-  report(totals[0], totals[1], true);
 
-  bool stopped = false;
-  std::int64_t samples_this_run = 0;
-  const std::int64_t rounds = (n_chunks + comm.size() - 1) / comm.size();
-  for (std::int64_t round = 0; round < rounds; ++round) {
-    const std::int64_t c = round * comm.size() + comm.rank();
-    std::int64_t round_delta[2] = {0, 0};
-    try {
-      if (c < n_chunks && part_rows[static_cast<std::size_t>(c)] < 0) {
-        const std::int64_t first = c * config.chunk_size;
-        const std::int64_t count = std::min<std::int64_t>(config.chunk_size, config.n_topologies - first);
-        const std::int64_t base_t = totals[0], base_s = totals[1];
-        const double spt = base_t > 0 ? static_cast<double>(base_s) / static_cast<double>(base_t) : 0.0;
-        dataset::Rows& rows = buffers[static_cast<std::size_t>(current)];
-        gen.generate(first, count, rows, sum.threads, [&](std::int64_t done) {
-          // Within a chunk only this rank's count is known; other ranks are assumed to keep pace.
-          const std::int64_t est = done * comm.size();
-          report(base_t + est, base_s + static_cast<std::int64_t>(spt * static_cast<double>(est)), false);
-        });
-        wait_pending();
-        pending = std::async(std::launch::async, write_part, c, first, count, std::cref(rows));
-        current ^= 1;
-        round_delta[0] = count;
-        round_delta[1] = static_cast<std::int64_t>(rows.size());
-        samples_this_run += round_delta[1];
-      } else if (comm.rank() == 0) {
-        wait_pending();
-        update_index();  // other ranks' parts
+  /// The chunk loop: chunks are dealt round-robin to ranks; chunk k is written by a writer thread while chunk k+1
+  /// is computed. Returns true when stopped through RunOptions::stop before the last round.
+  bool generate_chunks() {
+    t_loop_ = Clock::now();
+    last_report_ = Clock::now() - std::chrono::hours(1);
+    if (comm_.rank() == 0) or_abort_job([&] { update_index(); });
+    report(totals_[0], totals_[1], true);
+
+    bool stopped = false;
+    std::int64_t samples_this_run = 0;
+    int current = 0;
+    const std::int64_t rounds = (n_chunks_ + comm_.size() - 1) / comm_.size();
+    for (std::int64_t round = 0; round < rounds; ++round) {
+      const std::int64_t c = round * comm_.size() + comm_.rank();
+      std::int64_t round_delta[2] = {0, 0};
+      or_abort_job([&] {
+        if (c < n_chunks_ && part_rows_[static_cast<std::size_t>(c)] < 0) {
+          const std::int64_t first = c * config_.chunk_size;
+          const std::int64_t count = std::min<std::int64_t>(config_.chunk_size, config_.n_topologies - first);
+          const std::int64_t base_t = totals_[0], base_s = totals_[1];
+          const double spt = base_t > 0 ? static_cast<double>(base_s) / static_cast<double>(base_t) : 0.0;
+          dataset::Rows& rows = buffers_[static_cast<std::size_t>(current)];
+          gen_.generate(first, count, rows, sum_.threads, [&](std::int64_t done) {
+            // Within a chunk only this rank's count is known; other ranks are assumed to keep pace.
+            const std::int64_t est = done * comm_.size();
+            report(base_t + est, base_s + static_cast<std::int64_t>(spt * static_cast<double>(est)), false);
+          });
+          wait_pending();
+          pending_ = std::async(std::launch::async, &GenerationRun::write_part, this, c, first, count, std::cref(rows));
+          current ^= 1;
+          round_delta[0] = count;
+          round_delta[1] = static_cast<std::int64_t>(rows.size());
+          samples_this_run += round_delta[1];
+        } else if (comm_.rank() == 0) {
+          wait_pending();
+          update_index();  // other ranks' parts
+        }
+        comm_.sum(round_delta, 2);
+      });
+      totals_[0] += round_delta[0];
+      totals_[1] += round_delta[1];
+      report(totals_[0], totals_[1], false);
+      const bool stop_here = opt_.stop != nullptr && opt_.stop->load();
+      if (comm_.any(stop_here) && round + 1 < rounds) {
+        stopped = true;
+        break;
       }
-      comm.sum(round_delta, 2);
-      totals[0] += round_delta[0];
-      totals[1] += round_delta[1];
-    } catch (const std::exception& e) {
-      if (comm.size() > 1) comm.abort_job(e.what());
-      throw;
     }
-    report(totals[0], totals[1], false);
-    const bool stop_here = opt.stop != nullptr && opt.stop->load();
-    if (comm.any(stop_here) && round + 1 < rounds) {
-      stopped = true;
-      break;
-    }
-  }
-  try {
-    wait_pending();
-    if (comm.rank() == 0) update_index();
-  } catch (const std::exception& e) {
-    if (comm.size() > 1) comm.abort_job(e.what());
-    throw;
-  }
-  const double loop_s = seconds_since(t_loop);
-  report(totals[0], totals[1], true);
+    or_abort_job([&] {
+      wait_pending();
+      if (comm_.rank() == 0) update_index();
+    });
+    const double loop_s = seconds_since(t_loop_);
+    report(totals_[0], totals_[1], true);
 
-  std::int64_t all_new[1] = {samples_this_run};
-  comm.sum(all_new, 1);
-  sum.samples_this_run = all_new[0];
-  sum.samples_per_s = loop_s > 0 ? static_cast<double>(all_new[0]) / loop_s : 0.0;
-  sum.topologies_done = totals[0];
-  if (stopped) {
-    sum.interrupted = true;
-    sum.samples = totals[1];
-    sum.seconds = seconds_since(t_start);
-    return sum;
+    std::int64_t all_new[1] = {samples_this_run};
+    comm_.sum(all_new, 1);
+    sum_.samples_this_run = all_new[0];
+    sum_.samples_per_s = loop_s > 0 ? static_cast<double>(all_new[0]) / loop_s : 0.0;
+    sum_.topologies_done = totals_[0];
+    return stopped;
   }
 
-  // All chunks are done: rank 0 merges the parts into the canonical file.
-  comm.barrier();
-  if (comm.rank() == 0) {
-    try {
-      std::vector<std::filesystem::path> inputs;
-      for (std::int64_t c = 0; c < n_chunks; ++c) inputs.push_back(parts / part_name(c));
-      const MergeSummary m = merge_datasets(inputs, out, /*force=*/true);
-      std::filesystem::remove_all(parts, ec);
-      sum.samples = m.samples;
-      sum.duplicates_dropped = m.duplicates_dropped;
-      sum.content_hash = m.content_hash;
-    } catch (const std::exception& e) {
-      if (comm.size() > 1) comm.abort_job(e.what());
-      throw;
+  /// All chunks are done: rank 0 merges the parts into the canonical file and removes them.
+  void merge_parts() {
+    comm_.barrier();
+    if (comm_.rank() == 0) {
+      or_abort_job([&] {
+        std::vector<std::filesystem::path> inputs;
+        for (std::int64_t c = 0; c < n_chunks_; ++c) inputs.push_back(parts_ / part_name(c));
+        const MergeSummary m = merge_datasets(inputs, out_, /*force=*/true);
+        std::error_code ec;
+        std::filesystem::remove_all(parts_, ec);
+        sum_.samples = m.samples;
+        sum_.duplicates_dropped = m.duplicates_dropped;
+        sum_.content_hash = m.content_hash;
+      });
     }
+    comm_.barrier();
   }
-  comm.barrier();
-  sum.complete = true;
-  sum.seconds = seconds_since(t_start);
-  return sum;
+
+  RunSummary finished() {
+    sum_.seconds = seconds_since(t_start_);
+    return sum_;
+  }
+
+  const GeneratorConfig& config_;
+  const RunOptions& opt_;
+  const Clock::time_point t_start_ = Clock::now();
+  Comm comm_;
+  RunSummary sum_;
+  const std::filesystem::path out_, parts_;
+  const std::int64_t n_chunks_;
+  dataset::Attributes index_attrs_;
+  std::vector<std::int64_t> part_rows_;  // rows of each finished part; -1 = not (yet) known
+  std::int64_t index_prefix_ = -1;       // chunks [0, index_prefix_) are in the current index
+  std::int64_t totals_[2] = {0, 0};      // all ranks: topologies and samples done
+  std::int64_t topologies_at_start_ = 0, samples_at_start_ = 0;
+  Clock::time_point t_loop_{}, last_report_{};
+  ChunkGenerator gen_;
+  std::array<dataset::Rows, 2> buffers_;  // chunk k is written from one while chunk k+1 is computed into the other
+  std::future<void> pending_;
+};
+
+}  // namespace
+
+RunSummary run_generation(const GeneratorConfig& config, const RunOptions& opt) {
+  config.validate();
+  return GenerationRun(config, opt).run();
 }
 
 }  // namespace pdma::generator
