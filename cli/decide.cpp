@@ -10,6 +10,8 @@
 
 #include "command.hpp"
 #include "pdma/core/error.hpp"
+#include "pdma/infer/decide.hpp"
+#include "pdma/infer/model.hpp"
 #include "pdma/pinning/solver.hpp"
 
 // A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
@@ -26,6 +28,9 @@ struct DecideOptions {
   std::uint64_t seed = 1;
   std::string set;
   bool json = false;
+  std::string model;       // --model: the certified DNN decision of this model file
+  bool compare = false;    // --compare: the exact solver's answer beside it
+  bool gains_given = false;
 };
 
 double checked_gain(double v, const char* option) {
@@ -76,7 +81,94 @@ std::string fmt(double v, int digits) {
   return o.str();
 }
 
+// The keys of `--json` shared by every answer (1-based pinning).
+nlohmann::json result_json(const PinningResult& r, const std::string& solver) {
+  nlohmann::json j;
+  std::vector<int> ids;
+  for (int p : r.pinning) ids.push_back(p + 1);
+  j["pinning"] = ids;
+  j["cardinality"] = r.cardinality;
+  j["lambda_min"] = r.lambda_min;
+  j["rate"] = r.rate;
+  j["feasible"] = r.feasible;
+  j["optimal"] = r.optimal;
+  j["solver"] = solver;
+  j["elapsed_us"] = r.elapsed_s * 1e6;
+  return j;
+}
+
+// `--model M.json`: the certified DNN decision (infer::Decider, default options) with the decoder's figures; the
+// gains are the model's (the ones its decisions are certified against). `--compare`: the exact optimum beside it.
+void run_model(const DecideOptions& o) {
+  const pdma::infer::Model model = pdma::infer::load_model(o.model);
+  const RateParams& params = model.decision();
+  if (o.gains_given) {
+    const RateParams asked(checked_gain(o.control_gain, "--control-gain"), checked_gain(o.pinning_gain, "--pinning-gain"),
+                           checked_gain(o.rho_star, "--rho-star"));
+    if (asked.control_gain != params.control_gain || asked.pinning_gain != params.pinning_gain ||
+        asked.rho_star != params.rho_star)
+      throw pdma::InputError(o.model + ": field 'decision': the model decides for Gc = " + fmt(params.control_gain, 6) +
+                             ", C = " + fmt(params.pinning_gain, 6) + ", rho* = " + fmt(params.rho_star, 6) +
+                             "; the gains given on the command line differ (omit them with --model)");
+  }
+  const Graph g = read_graph_file(o.graph);
+  if (g.n_agents() != model.n_agents())
+    throw pdma::InputError(o.graph + ": " + std::to_string(g.n_agents()) + " agents; the model " + o.model + " is for " +
+                           std::to_string(model.n_agents()));
+  pdma::infer::Decider decider(model);
+  const pdma::infer::Decision& d = decider.decide(g);
+  PinningResult r;
+  r.pinning = d.pinning;
+  r.cardinality = static_cast<int>(d.pinning.size());
+  r.rate = d.rate;
+  r.lambda_min = d.rate / params.control_gain;
+  r.feasible = d.feasible;
+  r.elapsed_s = d.elapsed_s;
+  PinningResult ex;
+  if (o.compare) {
+    if (g.n_agents() > 24)
+      throw pdma::InputError(o.graph + ": " + std::to_string(g.n_agents()) +
+                             " agents: the exact solver of --compare handles at most 24");
+    ex = ExactSolver(params).solve(g);
+  }
+  const float threshold = model.threshold();
+  if (o.json) {
+    nlohmann::json j = result_json(r, "dnn");
+    j["certified"] = d.certified;
+    j["repaired"] = d.repaired;
+    std::vector<double> scores(d.scores.begin(), d.scores.end());
+    j["scores"] = scores;
+    j["decoding"] = "certified";
+    j["threshold"] = static_cast<double>(threshold);
+    j["model"] = o.model;
+    if (o.compare) j["exact"] = result_json(ex, "exact");
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::string scores;
+  for (std::size_t i = 0; i < d.scores.size(); ++i) scores += (i ? " " : "") + fmt(d.scores[i], 3);
+  std::cout << "graph:        " << o.graph << " (" << g.n_agents() << " agents, " << g.n_edges() << " links)\n"
+            << "solver:       dnn (" << o.model << ", certified decoding, threshold " << fmt(threshold, 6) << ")\n"
+            << "pinning set:  {" << dg_list(r.pinning) << "}\n"
+            << "cardinality:  " << r.cardinality << "\n"
+            << "lambda_min:   " << fmt(r.lambda_min, 6) << "   (of L + C*Psi, C = " << fmt(params.pinning_gain, 6) << ")\n"
+            << "rate:         " << fmt(r.rate, 6) << " 1/s   (Gc * lambda_min, Gc = " << fmt(params.control_gain, 6)
+            << "; required rho* = " << fmt(params.rho_star, 6) << ")\n"
+            << "feasible:     " << (r.feasible ? "yes" : "no") << "\n"
+            << "certified:    " << (d.certified ? "yes" : "no") << (d.repaired ? " (the thresholded set was repaired)" : "")
+            << "\n"
+            << "scores:       " << scores << "   (DG1..DG" << g.n_agents() << ")\n"
+            << "time:         " << fmt(r.elapsed_s * 1e6, 4) << " us\n";
+  if (o.compare)
+    std::cout << "exact:        {" << dg_list(ex.pinning) << "}, cardinality " << ex.cardinality << ", rate "
+              << fmt(ex.rate, 6) << " 1/s, " << fmt(ex.elapsed_s * 1e6, 4) << " us\n"
+              << "dnn / exact:  cardinality " << r.cardinality << " / " << ex.cardinality << ", rate ratio "
+              << fmt(r.rate / ex.rate, 6) << "\n";
+}
+
 void run(const DecideOptions& o) {
+  if (!o.model.empty()) return run_model(o);
+  if (o.compare) throw pdma::InputError("--compare needs --model (the DNN decision to compare with the exact solver)");
   const RateParams params(checked_gain(o.control_gain, "--control-gain"), checked_gain(o.pinning_gain, "--pinning-gain"),
                           checked_gain(o.rho_star, "--rho-star"));
   const Graph g = read_graph_file(o.graph);
@@ -134,7 +226,13 @@ const pdma::cli::Registration reg{"decide", [](CLI::App& app) {
   sub->add_option("--seed", opts->seed, "seed of the GA")->capture_default_str();
   sub->add_option("--set", opts->set, "evaluate this set instead of solving, e.g. 1,2,6,9 (1-based agent ids)");
   sub->add_flag("--json", opts->json, "print one JSON object");
-  sub->callback([opts] { run(*opts); });
+  auto* model = sub->add_option("--model", opts->model, "certified DNN decision of this model file (gains: the model's)");
+  sub->add_flag("--compare", opts->compare, "with --model: the exact solver's answer beside it");
+  model->excludes(sub->get_option("--set"))->excludes(sub->get_option("--solver"))->excludes(sub->get_option("--seed"));
+  sub->callback([opts, sub] {
+    opts->gains_given = sub->count("--control-gain") + sub->count("--pinning-gain") + sub->count("--rho-star") > 0;
+    run(*opts);
+  });
 }};
 
 }  // namespace pdma::cli::decide_cmd
