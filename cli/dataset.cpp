@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -31,11 +32,19 @@ void info(const std::string& file, bool json) {
   std::cout << file << ": pinning dataset, format v" << a.format_version << (a.complete ? ", complete" : ", INCOMPLETE")
             << "\n";
   std::cout << "  agents N          " << a.n_agents << "\n";
-  std::cout << "  topology          " << a.topology_model;
+  // Provenance a file written by another tool may not carry is printed as "unknown".
+  const auto known = [&a](const char* name, const auto& v) {
+    std::ostringstream os;
+    if (a.known(name)) os << v;
+    else os << "unknown";
+    return os.str();
+  };
+  std::cout << "  topology          " << known("topology_model", a.topology_model);
   if (a.ws_k) std::cout << " k=" << *a.ws_k << " p=" << *a.ws_p;
   if (a.er_p) std::cout << " p=" << *a.er_p;
   if (a.ba_m) std::cout << " m=" << *a.ba_m;
-  std::cout << "\n  base topologies   " << s.topologies << " of " << a.n_topologies
+  std::cout << "\n  base topologies   " << (r.has_column("topology_id") ? std::to_string(s.topologies) : "unknown")
+            << " of " << known("n_topologies", a.n_topologies)
             << (a.include_disconnected ? " (paths include their first disconnected graph)" : "") << "\n";
   char buf[160];
   std::snprintf(buf, sizeof buf, "%lld (%.2f per topology, up to %lld links removed)%s",
@@ -43,12 +52,14 @@ void info(const std::string& file, bool json) {
                 s.topologies > 0 ? static_cast<double>(s.samples) / static_cast<double>(s.topologies) : 0.0,
                 static_cast<long long>(s.max_removed_links), a.dedupe ? ", deduplicated" : "");
   std::cout << "  samples           " << buf << "\n";
-  std::cout << "  labels            " << a.labeler << ", Gc=" << a.control_gain << " C=" << a.pinning_gain
-            << " rho*=" << a.rho_star << "; optimal " << s.optimal << ", feasible " << s.feasible << "\n";
+  std::cout << "  labels            " << known("labeler", a.labeler) << ", Gc=" << a.control_gain << " C=" << a.pinning_gain
+            << " rho*=" << a.rho_star << "; optimal "
+            << (r.has_column("optimal") ? std::to_string(s.optimal) : "unknown") << ", feasible " << s.feasible << "\n";
   std::snprintf(buf, sizeof buf, "min %.4f  mean %.4f  max %.4f", s.rate_min, s.rate_mean, s.rate_max);
   std::cout << "  rate (1/s)        " << buf << "\n";
-  std::cout << "  seed              " << a.seed << "\n";
-  std::cout << "  created           " << a.created_utc << " by pdma " << a.pdma_version << "\n";
+  std::cout << "  seed              " << known("seed", a.seed) << "\n";
+  std::cout << "  created           " << known("created_utc", a.created_utc) << " by "
+            << (a.known("pdma_version") ? "pdma " + a.pdma_version : "an unknown tool") << "\n";
   std::cout << "  content sha256    " << s.content_hash << "\n";
   std::cout << "  cardinality       ";
   for (std::size_t k = 0; k < s.cardinality_histogram.size(); ++k)

@@ -90,6 +90,9 @@ void fsync_path(const std::filesystem::path& path) {
 // ---------------------------------------------------------------------------------------------------------------
 // The seven columns.
 
+/// Columns from this index on (optimal, topology_id, removed_links) may be absent from a file.
+constexpr std::size_t kFirstOptionalColumn = 4;
+
 struct Column {
   const char* name;
   int rank;          // 1 or 2
@@ -293,33 +296,48 @@ Attributes read_attributes_from(hid_t root, const std::string& file) {
   const std::int64_t n = r.i64("n_agents");
   if (n < 1 || n > 255) r.fail("root attribute 'n_agents': expected 1..255, got " + std::to_string(n));
   a.n_agents = static_cast<int>(n);
-  a.topology_model = r.str("topology_model");
-  if (a.topology_model == "watts_strogatz") {
-    a.ws_k = static_cast<int>(r.i64("ws_k"));
-    a.ws_p = r.f64("ws_p");
-  } else if (a.topology_model == "erdos_renyi") {
-    a.er_p = r.f64("er_p");
-  } else if (a.topology_model == "barabasi_albert") {
-    a.ba_m = static_cast<int>(r.i64("ba_m"));
-  } else {
-    r.fail("root attribute 'topology_model': expected \"watts_strogatz\", \"erdos_renyi\" or \"barabasi_albert\", "
-           "got \"" + a.topology_model + "\"");
+  // Generator provenance: optional (a file written by another tool needs only the format, N and the gains); an
+  // absent attribute keeps its default and is listed in `unknown`.
+  auto known = [&](const char* name) {
+    if (r.exists(name)) return true;
+    a.unknown.emplace_back(name);
+    return false;
+  };
+  if (known("topology_model")) {
+    a.topology_model = r.str("topology_model");
+    if (a.topology_model == "watts_strogatz") {
+      a.ws_k = static_cast<int>(r.i64("ws_k"));
+      a.ws_p = r.f64("ws_p");
+    } else if (a.topology_model == "erdos_renyi") {
+      a.er_p = r.f64("er_p");
+    } else if (a.topology_model == "barabasi_albert") {
+      a.ba_m = static_cast<int>(r.i64("ba_m"));
+    } else {
+      r.fail("root attribute 'topology_model': expected \"watts_strogatz\", \"erdos_renyi\" or \"barabasi_albert\", "
+             "got \"" + a.topology_model + "\"");
+    }
   }
-  a.n_topologies = r.i64("n_topologies");
-  if (a.n_topologies < 0) r.fail("root attribute 'n_topologies': expected >= 0");
-  a.include_disconnected = r.flag("include_disconnected");
-  a.dedupe = r.flag("dedupe");
+  if (known("n_topologies")) {
+    a.n_topologies = r.i64("n_topologies");
+    if (a.n_topologies < 0) r.fail("root attribute 'n_topologies': expected >= 0");
+  }
+  if (known("include_disconnected")) a.include_disconnected = r.flag("include_disconnected");
+  if (known("dedupe")) a.dedupe = r.flag("dedupe");
   a.control_gain = r.f64("control_gain");
   a.pinning_gain = r.f64("pinning_gain");
   a.rho_star = r.f64("rho_star");
-  a.seed = r.u64("seed");
-  a.labeler = r.str("labeler");
-  if (a.labeler != "exact" && a.labeler != "ga")
-    r.fail("root attribute 'labeler': expected \"exact\" or \"ga\", got \"" + a.labeler + "\"");
-  a.created_utc = r.str("created_utc");
-  a.pdma_version = r.str("pdma_version");
-  a.complete = r.flag("complete");
-  a.config = r.str("config");
+  if (!(a.control_gain > 0) || !(a.pinning_gain > 0) || !(a.rho_star > 0))
+    r.fail("root attributes 'control_gain', 'pinning_gain', 'rho_star': expected values > 0");
+  if (known("seed")) a.seed = r.u64("seed");
+  if (known("labeler")) {
+    a.labeler = r.str("labeler");
+    if (a.labeler != "exact" && a.labeler != "ga")
+      r.fail("root attribute 'labeler': expected \"exact\" or \"ga\", got \"" + a.labeler + "\"");
+  }
+  if (known("created_utc")) a.created_utc = r.str("created_utc");
+  if (known("pdma_version")) a.pdma_version = r.str("pdma_version");
+  a.complete = known("complete") ? r.flag("complete") : true;
+  if (known("config")) a.config = r.str("config");
   if (r.exists("shard_first_topology") || r.exists("shard_n_topologies")) {
     a.shard_first_topology = r.i64("shard_first_topology");
     a.shard_n_topologies = r.i64("shard_n_topologies");
@@ -432,6 +450,10 @@ struct DatasetReader::Impl {
                               ") outside [0, " + std::to_string(n) + ")");
     if (end == begin) return;
     const Column& c = columns()[static_cast<std::size_t>(index)];
+    if (!dsets[static_cast<std::size_t>(index)].valid()) {  // an absent optional column reads as zeros
+      std::memset(out, 0, static_cast<std::size_t>(end - begin) * column_width(index, attrs.n_agents) * c.size);
+      return;
+    }
     const hsize_t w = column_width(index, attrs.n_agents);
     hsize_t start[2] = {static_cast<hsize_t>(begin), 0};
     hsize_t count[2] = {static_cast<hsize_t>(end - begin), w};
@@ -456,7 +478,11 @@ DatasetReader::DatasetReader(const std::filesystem::path& path) : impl_(std::mak
   const int n_agents = d.attrs.n_agents;
   for (std::size_t i = 0; i < 7; ++i) {
     const Column& c = columns()[i];
-    if (H5Lexists(d.file.get(), c.name, H5P_DEFAULT) <= 0) d.fail(std::string("missing dataset '") + c.name + "'");
+    if (H5Lexists(d.file.get(), c.name, H5P_DEFAULT) <= 0) {
+      // optimal, topology_id, removed_links: generator provenance, read as zeros when absent.
+      if (i >= kFirstOptionalColumn) continue;
+      d.fail(std::string("missing dataset '") + c.name + "'");
+    }
     d.dsets[i] = Handle(H5Dopen2(d.file.get(), c.name, H5P_DEFAULT), H5Dclose);
     if (!d.dsets[i].valid()) d.fail(std::string("cannot open dataset '") + c.name + "' (corrupted file?)");
     Handle type(H5Dget_type(d.dsets[i].get()), H5Tclose);
@@ -514,6 +540,11 @@ const Attributes& DatasetReader::attributes() const noexcept { return impl_->att
 int DatasetReader::n_agents() const noexcept { return impl_->attrs.n_agents; }
 std::int64_t DatasetReader::n_samples() const noexcept { return impl_->n; }
 bool DatasetReader::complete() const noexcept { return impl_->attrs.complete; }
+bool DatasetReader::has_column(std::string_view name) const noexcept {
+  for (std::size_t i = 0; i < 7; ++i)
+    if (kDatasetNames[i] == name) return impl_->dsets[i].valid();
+  return false;
+}
 
 void DatasetReader::read(std::int64_t begin, std::int64_t end, Rows& out) const {
   out.n_agents = n_agents();
@@ -580,6 +611,7 @@ std::string DatasetReader::content_hash() const {
   constexpr std::int64_t kBlock = 1 << 16;
   for (int i = 0; i < 7; ++i) {
     const Column& c = columns()[static_cast<std::size_t>(i)];
+    if (!impl_->dsets[static_cast<std::size_t>(i)].valid()) continue;  // absent optional column
     const std::size_t row_bytes = column_width(i, n_agents()) * c.size;
     for (std::int64_t b = 0; b < impl_->n; b += kBlock) {
       const std::int64_t e = std::min(impl_->n, b + kBlock);

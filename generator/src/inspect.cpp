@@ -86,20 +86,29 @@ nlohmann::json stats_to_json(const dataset::DatasetReader& reader, const Dataset
   if (a.ba_m) attrs["ba_m"] = *a.ba_m;
   if (a.shard_first_topology) attrs["shard_first_topology"] = *a.shard_first_topology;
   if (a.shard_n_topologies) attrs["shard_n_topologies"] = *a.shard_n_topologies;
+  // Provenance a file written by another tool did not carry: null ("unknown"), and listed under "unknown".
+  for (const std::string& u : a.unknown) attrs[u] = nullptr;
+  nlohmann::json unknown = a.unknown;
+  for (const char* column : {"optimal", "topology_id", "removed_links"})
+    if (!reader.has_column(column)) unknown.push_back(std::string("dataset '") + column + "'");
   nlohmann::json hist = nlohmann::json::object();
   for (std::size_t k = 0; k < s.cardinality_histogram.size(); ++k)
     if (s.cardinality_histogram[k] > 0) hist[std::to_string(k)] = s.cardinality_histogram[k];
   nlohmann::json pins = nlohmann::json::object();
   for (std::size_t i = 0; i < s.pin_counts.size(); ++i) pins["DG" + std::to_string(i + 1)] = s.pin_counts[i];
   nlohmann::json config = nlohmann::json::parse(a.config, nullptr, false);
+  const bool paths = reader.has_column("topology_id"), removed = reader.has_column("removed_links");
   return {{"file", reader.path().string()},
           {"attributes", attrs},
-          {"config", config.is_discarded() ? nlohmann::json(a.config) : config},
+          {"unknown", unknown},
+          {"config", !a.known("config") ? nlohmann::json(nullptr)
+                     : config.is_discarded() ? nlohmann::json(a.config) : config},
           {"samples", s.samples},
-          {"topologies", s.topologies},
-          {"samples_per_topology", s.topologies > 0 ? static_cast<double>(s.samples) / s.topologies : 0.0},
-          {"max_removed_links", s.max_removed_links},
-          {"optimal", s.optimal},
+          {"topologies", paths ? nlohmann::json(s.topologies) : nlohmann::json(nullptr)},
+          {"samples_per_topology", !paths ? nlohmann::json(nullptr)
+                                   : nlohmann::json(s.topologies > 0 ? static_cast<double>(s.samples) / s.topologies : 0.0)},
+          {"max_removed_links", removed ? nlohmann::json(s.max_removed_links) : nlohmann::json(nullptr)},
+          {"optimal", reader.has_column("optimal") ? nlohmann::json(s.optimal) : nlohmann::json(nullptr)},
           {"feasible", s.feasible},
           {"rate", {{"min", s.rate_min}, {"mean", s.rate_mean}, {"max", s.rate_max}}},
           {"cardinality_histogram", hist},
@@ -118,6 +127,10 @@ CheckReport check_dataset(const dataset::DatasetReader& reader, std::int64_t sam
     if (rep.problems.size() < kMaxProblems) rep.problems.push_back(p);
   };
   if (!attrs.complete) problem("the file is incomplete (complete = 0): an interrupted or running generation");
+  // Checks of generator provenance run only when the file carries it (files written by other tools may not).
+  const bool check_paths = reader.has_column("topology_id") && reader.has_column("removed_links") &&
+                           attrs.known("n_topologies") && attrs.known("dedupe");
+  const bool check_connected = attrs.known("include_disconnected");
 
   // Structure of every row.
   dataset::Rows r(n);
@@ -161,13 +174,16 @@ CheckReport check_dataset(const dataset::DatasetReader& reader, std::int64_t sam
         problem(at + "rate is not a finite number >= 0");
         bad = true;
       }
-      const std::int64_t t = r.topology_id[i];
-      const std::int64_t k = r.removed_links[i];
-      if (t >= attrs.n_topologies) {
+      const std::int64_t t = check_paths ? static_cast<std::int64_t>(r.topology_id[i]) : row;
+      const std::int64_t k = check_paths ? static_cast<std::int64_t>(r.removed_links[i]) : 0;
+      if (!check_paths) {
+        // no path structure to check
+      } else if (t >= attrs.n_topologies) {
         problem(at + "topology_id " + std::to_string(t) + " >= n_topologies " + std::to_string(attrs.n_topologies));
         bad = true;
       }
-      if (t < prev_topology || (t == prev_topology && k <= prev_removed)) {
+      if (!check_paths) {
+      } else if (t < prev_topology || (t == prev_topology && k <= prev_removed)) {
         problem(at + "rows are not ordered by (topology_id, removed_links)");
         bad = true;
       } else if (!attrs.dedupe && ((t != prev_topology && k != 0) || (t == prev_topology && k != prev_removed + 1))) {
@@ -193,7 +209,7 @@ CheckReport check_dataset(const dataset::DatasetReader& reader, std::int64_t sam
           bad = true;
         }
       }
-      if (!bad && !attrs.include_disconnected && !g.is_connected()) {
+      if (!bad && check_connected && !attrs.include_disconnected && !g.is_connected()) {
         problem(at + "disconnected graph in a dataset made with include_disconnected = 0");
         bad = true;
       }

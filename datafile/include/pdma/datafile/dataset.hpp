@@ -6,10 +6,14 @@
 //   pinning       uint8   [S, N]  1 = agent pinned in the label (Psi_min), agent i in column i-1 (DG1..DGN)
 //   rate          float64 [S]     Gc * lambda_min(L + C Psi) of the label (1/s, eq. 30)
 //   cardinality   uint8   [S]     number of pinned agents of the label
-//   optimal       uint8   [S]     1 when the label is proven optimal for (33)-(34) (exact solver)
-//   topology_id   uint32  [S]     base topology the sample descends from (0-based)
-//   removed_links uint16  [S]     links failed since that base topology (0 = the base itself)
+//   optimal       uint8   [S]     1 when the label is proven optimal for (33)-(34) (exact solver)     optional
+//   topology_id   uint32  [S]     base topology the sample descends from (0-based)                   optional
+//   removed_links uint16  [S]     links failed since that base topology (0 = the base itself)        optional
 // plus root attributes (see Attributes). Rows are ordered by (topology_id, removed_links).
+// Required: laplacian, pinning, rate, cardinality and the attributes format, format_version, n_agents,
+// control_gain, pinning_gain, rho_star. The rest is generator provenance: a file written by another tool may omit
+// it; an absent column reads as zeros (DatasetReader::has_column), an absent attribute keeps its default and is
+// named in Attributes::unknown (an absent `complete` counts as complete).
 #pragma once
 
 #include <array>
@@ -61,6 +65,15 @@ struct Attributes {
   /// [shard_first_topology, shard_first_topology + shard_n_topologies). Absent in a merged file.
   std::optional<std::int64_t> shard_first_topology;
   std::optional<std::int64_t> shard_n_topologies;
+  /// Optional attributes the file did not carry (reading only; defaults above stand in for them).
+  std::vector<std::string> unknown;
+
+  /// Whether attribute `name` was read from the file (always true for what a writer writes).
+  bool known(std::string_view name) const {
+    for (const std::string& u : unknown)
+      if (u == name) return false;
+    return true;
+  }
 
   /// Gc, C, rho* as the pinning core's RateParams.
   pinning::RateParams rate_params() const { return {control_gain, pinning_gain, rho_star}; }
@@ -116,8 +129,10 @@ class DatasetReader {
   int n_agents() const noexcept;
   /// S, the number of samples (rows) in the file.
   std::int64_t n_samples() const noexcept;
-  /// The `complete` attribute.
+  /// The `complete` attribute (true when the file does not carry it).
   bool complete() const noexcept;
+  /// Whether the file holds column `name` (one of kDatasetNames); an absent optional column reads as zeros.
+  bool has_column(std::string_view name) const noexcept;
 
   /// Reads samples [begin, end) into `out` (buffers reused). Throws std::out_of_range on a bad range.
   void read(std::int64_t begin, std::int64_t end, Rows& out) const;
