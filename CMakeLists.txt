@@ -25,7 +25,7 @@ include(cmake/pdmaDependencies.cmake)
 include(cmake/pdmaWarnings.cmake)
 
 # The parts, bottom to top (docs/architecture.md): every arrow points to a part added before it.
-foreach(part core pinning infer datafile generator trainer microgrid simulation pipeline cli)
+foreach(part core pinning infer interop datafile generator trainer microgrid simulation pipeline cli)
   add_subdirectory(${part})
 endforeach()
 

@@ -6,6 +6,8 @@ find_package(CLI11 REQUIRED)                           # CLI11::CLI11
 find_package(HDF5 REQUIRED COMPONENTS C)               # hdf5::hdf5 (CMake >= 3.19)
 find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense sunmatrixsparse sunlinsolklu)  # SUNDIALS::cvode ... (KLU: the sparse solver of pdma::simulation)
 find_package(Threads REQUIRED)
+find_package(Protobuf REQUIRED)                        # protobuf::libprotobuf (pdma::interop)
+find_package(ONNX CONFIG REQUIRED)                     # onnx_proto: ONNX's protobuf classes (pdma::interop)
 
 set(PDMA_HAVE_MPI OFF)
 if(PDMA_WITH_MPI)

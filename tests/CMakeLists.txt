@@ -22,7 +22,7 @@ function(pdma_add_test name)
 endfunction()
 
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
-foreach(part core pinning generator infer trainer microgrid simulation pipeline reliability cli)
+foreach(part core pinning generator infer interop trainer microgrid simulation pipeline reliability cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -8,7 +8,7 @@ endif()
 
 set(PDMA_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
 # Coverage instrumentation (and the same sanitizers) for the libraries under test too.
-foreach(lib pdma_core pdma_pinning pdma_infer pdma_microgrid pdma_simulation)
+foreach(lib pdma_core pdma_pinning pdma_infer pdma_interop pdma_microgrid pdma_simulation)
   if(TARGET ${lib})
     target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link ${PDMA_FUZZ_FLAGS})
   endif()
@@ -28,3 +28,4 @@ pdma_add_fuzzer(fuzz_laplacian SOURCE fuzz_laplacian.cpp LIBS pdma::pinning)
 pdma_add_fuzzer(fuzz_model SOURCE fuzz_model.cpp LIBS pdma::infer)
 pdma_add_fuzzer(fuzz_case SOURCE fuzz_case.cpp LIBS pdma::microgrid)
 pdma_add_fuzzer(fuzz_scenario SOURCE fuzz_scenario.cpp LIBS pdma::simulation)
+pdma_add_fuzzer(fuzz_onnx SOURCE fuzz_onnx.cpp LIBS pdma::interop)
