@@ -203,9 +203,20 @@ def test_pdma_model_exports_to_onnx(tmp_path, cli, model_path):
     assert float(meta["pdma.rho_star"]) == 10.0
     T = sample_inputs()
     got = numpy_run(proto, T)
+    # The graph is the model file exactly: a float64 evaluation of the file's values read as float32 (as pdma reads
+    # them) agrees to float64 rounding.
+    doc = json.load(open(model_path))
+    f32 = lambda v: np.array(v, dtype=np.float32).astype(np.float64)  # noqa: E731
+    h = (T.astype(np.float64) - f32(doc["normalization"]["mean"])) / f32(doc["normalization"]["std"])
+    for layer in doc["layers"]:
+        h = h @ f32(layer["weight"]).reshape(layer["out"], layer["in"]).T + f32(layer["bias"])
+        h = np.maximum(h, 0) if layer["activation"] == "relu" else 1 / (1 + np.exp(-h))
+    assert np.abs(got - h).max() <= 1e-12
+    # pdma's own float32 forward pass (accumulating 128-wide layers in float32) is within 1.4e-6 of that exact
+    # evaluation on these inputs; 2e-6 bounds it.
     want = pdma.Model.load(model_path).forward(T)
     assert got.shape == want.shape == (1000, N)
-    assert np.abs(got - want).max() <= 1e-6
+    assert np.abs(got - want).max() <= 2e-6
     # and back: the same model, the same scores
     back = tmp_path / "back.json"
     cli.text("model", "import", "--onnx", path, "--out", back)
