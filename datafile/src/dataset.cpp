@@ -623,6 +623,12 @@ std::string DatasetReader::content_hash() const {
   return sha.hex();
 }
 
+void require_provenance(const Attributes& a, const std::filesystem::path& path) {
+  if (!a.unknown.empty())
+    throw InputError(path.string() + ": missing root attribute '" + a.unknown.front() +
+                     "' (resuming or merging a run needs the provenance pdma generate writes)");
+}
+
 Attributes read_attributes(const std::filesystem::path& path) {
   Handle f = open_for_reading(path);
   Handle root(H5Gopen2(f.get(), "/", H5P_DEFAULT), H5Gclose);

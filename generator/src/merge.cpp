@@ -51,6 +51,7 @@ MergeSummary merge_datasets(const std::vector<std::filesystem::path>& inputs, co
     if (std::filesystem::exists(out, ec) && std::filesystem::equivalent(p, out, ec))
       throw InputError(p.string() + ": the merge output cannot also be an input");
     dataset::Attributes a = dataset::read_attributes(p);
+    dataset::require_provenance(a, p);
     if (!a.complete)
       throw InputError(p.string() + ": incomplete shard (complete = 0); finish it with `pdma generate --resume`");
     Input x{p, a, 0, 0};

@@ -146,6 +146,7 @@ Start precheck(const GeneratorConfig& config, const RunOptions& opt) {
   if (opt.force) return Start::fresh;
   if (std::filesystem::exists(out, ec)) {
     const dataset::Attributes a = dataset::read_attributes(out);  // InputError for foreign / corrupted files
+    dataset::require_provenance(a, out);
     const std::string canonical = config.canonical_json();
     const std::string diff = first_difference(a.config, canonical);
     if (a.complete) {
@@ -177,6 +178,7 @@ Start precheck(const GeneratorConfig& config, const RunOptions& opt) {
 std::int64_t validate_part(const std::filesystem::path& path, const GeneratorConfig& config, std::int64_t chunk) {
   const dataset::DatasetReader r(path);
   const dataset::Attributes& a = r.attributes();
+  dataset::require_provenance(a, path);
   const std::string diff = first_difference(a.config, config.canonical_json());
   if (!diff.empty())
     throw InputError(path.string() + ": --resume refused: this part was made with a different config (field '" + diff +

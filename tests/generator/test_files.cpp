@@ -115,9 +115,16 @@ TEST(DatasetFiles, WrongFormatVersion) {
 }
 
 TEST(DatasetFiles, MissingAttributeAndDataset) {
+  // Generator provenance is optional for reading (info, check: reported as unknown), required to resume.
   const fs::path a = copy_of_good("no-seed.h5");
   edit(a, [](hid_t f) { H5Adelete(f, "seed"); });
-  expect_clear_error(a, "'seed'");
+  const auto info = test::run_pdma("dataset info --json " + test::q(a));
+  EXPECT_EQ(info.exit_code, 0) << info.output;
+  EXPECT_NE(info.output.find("\"seed\":null"), std::string::npos) << info.output;
+  EXPECT_EQ(test::run_pdma("dataset check " + test::q(a)).exit_code, 0);
+  const auto resume = test::run_pdma("generate --quiet --resume --config " + test::q(fixture().cfg) + " --out " + test::q(a));
+  EXPECT_EQ(resume.exit_code, 2) << resume.output;
+  EXPECT_NE(resume.output.find("missing root attribute 'seed'"), std::string::npos) << resume.output;
   const fs::path d = copy_of_good("no-rate.h5");
   edit(d, [](hid_t f) { H5Ldelete(f, "rate", H5P_DEFAULT); });
   expect_clear_error(d, "'rate'");

@@ -195,6 +195,9 @@ void write_virtual_index(const std::filesystem::path& path, const Attributes& at
 
 /// Reads only the root attributes of `path` (schema checked as for DatasetReader).
 Attributes read_attributes(const std::filesystem::path& path);
+/// For what needs the generator's provenance (resuming or merging a run): throws pdma::InputError
+/// "FILE: missing root attribute 'NAME' (...)" for the first optional attribute the file did not carry.
+void require_provenance(const Attributes& attributes, const std::filesystem::path& path);
 
 /// Current UTC time as ISO 8601 ("YYYY-MM-DDTHH:MM:SSZ").
 std::string utc_now_iso8601();
