@@ -186,3 +186,27 @@ def test_model_load_errors(src, tmp_path):
         pdma.Model.load(src / "tests" / "data" / "bad" / "model" / "hash_mismatch.json")
     m = pdma.Model.load(src / "tests" / "data" / "bad" / "model" / "hash_mismatch.json", verify_hash=False)
     assert m.n_agents >= 1
+
+
+def test_cli_decide_model_compare(cli, model_path, src):
+    g = src / "cases" / "comm" / "paper-ga.json"
+    out = cli.json("decide", "--graph", g, "--model", model_path, "--compare", "--json")
+    assert out["exact"] == {**cli.json("decide", "--graph", g, "--json"), "elapsed_us": out["exact"]["elapsed_us"]}
+    assert out["solver"] == "dnn" and out["certified"] and out["feasible"]
+    assert out["cardinality"] >= out["exact"]["cardinality"]
+    text = cli.text("decide", "--graph", g, "--model", model_path, "--compare")
+    assert "solver:       dnn" in text and "dnn / exact:" in text
+
+
+def test_cli_decide_model_errors(cli, model_path, src):
+    g = src / "cases" / "comm" / "paper-ga.json"
+    assert "the gains given on the command line differ" in cli.error("decide", "--graph", g, "--model", model_path,
+                                                                     "--rho-star", 12)
+    # the model's own gains, given explicitly, are fine
+    assert cli.json("decide", "--graph", g, "--model", model_path, "--rho-star", 10, "--json")["feasible"]
+    assert "--compare needs --model" in cli.error("decide", "--graph", g, "--compare")
+    assert "excludes" in cli.error("decide", "--graph", g, "--model", model_path, "--set", "1,2").lower()
+    small = src / "tests" / "data" / "infer" / "valid.json"
+    assert "10 agents; the model" in cli.error("decide", "--graph", g, "--model", small)
+    assert "hash mismatch" in cli.error("decide", "--graph", g, "--model",
+                                        src / "tests" / "data" / "bad" / "model" / "hash_mismatch.json")
