@@ -17,6 +17,7 @@ option(PDMA_WITH_MPI "Distributed dataset generation with MPI (on when found)" O
 option(PDMA_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang and libclang-rt-14-dev)" OFF)
 option(PDMA_NATIVE "Compile with -march=native (figures in docs say when it was used)" OFF)
 set(PDMA_SANITIZE "" CACHE STRING "Sanitizers, e.g. 'address;undefined' (tests only)")
+option(PDMA_PYTHON "Build the Python module pdma (python/; when pybind11 and Python 3 are found)" ON)
 
 include(GNUInstallDirs)
 include(FeatureSummary)
@@ -24,9 +25,14 @@ include(cmake/pdmaDependencies.cmake)
 include(cmake/pdmaWarnings.cmake)
 
 # The parts, bottom to top (docs/architecture.md): every arrow points to a part added before it.
-foreach(part core pinning infer datafile generator trainer microgrid simulation pipeline cli)
+foreach(part core pinning infer interop datafile generator trainer microgrid simulation pipeline cli)
   add_subdirectory(${part})
 endforeach()
+
+set(PDMA_HAVE_PYTHON OFF)
+if(PDMA_PYTHON AND NOT PDMA_SANITIZE)
+  add_subdirectory(python)
+endif()
 
 if(PDMA_BUILD_TESTS)
   enable_testing()
@@ -42,5 +48,6 @@ endif()
 add_feature_info(tests PDMA_BUILD_TESTS "GoogleTest suite through ctest")
 add_feature_info(bench PDMA_BUILD_BENCH "Google Benchmark programs in bench/")
 add_feature_info(mpi PDMA_HAVE_MPI "mpirun -np R pdma generate")
+add_feature_info(python PDMA_HAVE_PYTHON "the Python module pdma (PYTHONPATH=build/python)")
 add_feature_info(native PDMA_NATIVE "-march=native")
 feature_summary(WHAT ALL)
