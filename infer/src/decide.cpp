@@ -1,6 +1,6 @@
 // Certified decoding: threshold; add by score until rho* holds; drop by reverse score while it
 // holds; optionally a score-guided search for a smaller feasible set among the top-scored agents. Every feasibility
-// verdict is pinning::RateEvaluator's Cholesky test of L + C Psi - mu* I (eq. 33).
+// verdict is the LDL^T test of L + C Psi - mu* I (eq. 33; pinning/detail/ldlt.hpp, as pinning::RateEvaluator).
 #include "pdma/infer/decide.hpp"
 
 #include <algorithm>
@@ -12,6 +12,7 @@
 #include <string>
 
 #include "pdma/core/error.hpp"
+#include "pdma/pinning/detail/ldlt.hpp"
 
 namespace pdma::infer {
 namespace {
@@ -22,8 +23,10 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// Positive-definiteness of A = L + C Psi - shift I by a right-looking LDL^T elimination without square roots;
-/// `lap` is the N x N Laplacian, row-major. Stops at the first non-positive pivot. NN > 0: N fixed at compile time.
+namespace dk = pinning::detail;
+
+/// Positive-definiteness of A = L + C Psi - shift I (the LDL^T test); `lap` is the N x N Laplacian, row-major,
+/// `work` N x N scratch. NN > 0: N fixed at compile time.
 template <int NN>
 bool positive_definite(const double* lap, const std::uint8_t* pinned, int n_runtime, double c, double shift,
                        double* work) noexcept {
@@ -33,17 +36,7 @@ bool positive_definite(const double* lap, const std::uint8_t* pinned, int n_runt
     for (int j = 0; j < i; ++j) a[i * n + j] = lap[i * n + j];
     a[i * n + i] = lap[i * n + i] + (pinned[i] ? c : 0.0) - shift;
   }
-  for (int i = 0; i < n; ++i) {
-    const double d = a[i * n + i];
-    if (!(d > 0.0)) return false;
-    const double inv = 1.0 / d;
-    for (int j = i + 1; j < n; ++j) {
-      const double f = a[j * n + i] * inv;
-      if (f == 0.0) continue;  // Laplacians are sparse: many eliminations are no-ops
-      for (int l = i + 1; l <= j; ++l) a[j * n + l] -= f * a[l * n + i];
-    }
-  }
-  return true;
+  return dk::ldl_positive_definite<NN>(a, n);
 }
 
 /// Number of eigenvalues of the Laplacian below `shift` (Sylvester's law of inertia on the LDL^T factorisation of
@@ -51,194 +44,7 @@ bool positive_definite(const double* lap, const std::uint8_t* pinned, int n_runt
 /// semidefinite update, lambda_min(L + C Psi_S) <= lambda_{c+1}(L), so no set of fewer pins than this count meets
 /// rho*: a lower bound on the cardinality that prunes the score-guided search.
 int eigenvalues_below(const double* lap, int n, double shift, double* a) noexcept {
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j <= i; ++j) a[i * n + j] = lap[i * n + j] - (i == j ? shift : 0.0);
-  int negative = 0;
-  for (int i = 0; i < n; ++i) {
-    const double d = a[i * n + i];
-    if (d == 0.0 || !std::isfinite(d)) return 0;
-    negative += d < 0.0;
-    const double inv = 1.0 / d;
-    for (int j = i + 1; j < n; ++j) {
-      const double f = a[j * n + i] * inv;
-      if (f == 0.0) continue;
-      for (int l = i + 1; l <= j; ++l) a[j * n + l] -= f * a[l * n + i];
-    }
-  }
-  return negative;
-}
-
-/// LDL^T of A - shift I (A symmetric, row-major, lower triangle read) without pivoting into `f`: D on the
-/// diagonal, the unit lower factor below it. False at the first non-positive pivot (A - shift I not positive
-/// definite). Right-looking; zero multipliers skipped (a left-looking variant with branch-free inner products ran
-/// fewer instructions but was slower: its row recurrences are latency-bound). NN > 0: N fixed at compile time.
-template <int NN>
-bool ldlt_factor(const double* a, int n_runtime, double shift, double* f) noexcept {
-  const int n = NN > 0 ? NN : n_runtime;
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < i; ++j) f[i * n + j] = a[i * n + j];
-    f[i * n + i] = a[i * n + i] - shift;
-  }
-  for (int i = 0; i < n; ++i) {
-    const double d = f[i * n + i];
-    if (!(d > 0.0)) return false;
-    const double inv = 1.0 / d;
-    for (int j = i + 1; j < n; ++j) {
-      const double m = f[j * n + i] * inv;
-      if (m == 0.0) continue;
-      for (int l = i + 1; l <= j; ++l) f[j * n + l] -= m * f[l * n + i];
-    }
-    for (int j = i + 1; j < n; ++j) f[j * n + i] *= inv;
-  }
-  return true;
-}
-
-/// Solves L D L^T x = b in place (factor from ldlt_factor).
-template <int NN>
-void ldlt_solve(const double* f, int n_runtime, double* x) noexcept {
-  const int n = NN > 0 ? NN : n_runtime;
-  for (int i = 1; i < n; ++i) {
-    double s = x[i];
-    for (int k = 0; k < i; ++k) s -= f[i * n + k] * x[k];
-    x[i] = s;
-  }
-  for (int i = 0; i < n; ++i) x[i] /= f[i * n + i];
-  for (int i = n - 2; i >= 0; --i) {
-    double s = x[i];
-    for (int k = i + 1; k < n; ++k) s -= f[k * n + i] * x[k];
-    x[i] = s;
-  }
-}
-
-/// lambda_min of A (symmetric positive definite above `lower`, i.e. A - lower I positive definite) by shifted
-/// inverse iteration: each step solves (A - sigma I) w = u, u <- w / |w|; the Rayleigh quotient rq (>= lambda_min)
-/// and the residual r = |A u - rq u| follow from the solve without a product with A (A u = sigma u + u_prev / |w|).
-/// [rq - r, rq + r] holds an eigenvalue. When the residual falls by less than 20x in a step the shift is raised to
-/// rq - 2 r if A - (rq - 2 r) I still factors (a certified lower bound; a raise costs a factorisation, about three
-/// steps; raising at every step ran 4% more instructions over the bench graphs' decisions, raising below 5x the
-/// same). `certify`: stops at r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), or earlier at the bracket
-/// certificate: once r <= 1e-6 max(1, rq) a factorisation of A - (rq - tol) I is tried, and if it succeeds
-/// lambda_min lies in (rq - tol, rq]. Otherwise (a value that only ranks candidates; Decider::certify_lambda() tests
-/// the one returned): stops at r <= 1e-6 max(1, rq), where rq is within ~r^2 / gap of the eigenvalue. Returns rq;
-/// NaN when 60 steps do not get there.
-template <int NN>
-double inverse_iteration(const double* a, int n_runtime, double lower, bool certify, double* fa, double* fb,
-                         double* u, double* w) noexcept {
-  const int n = NN > 0 ? NN : n_runtime;
-  double sigma = lower;
-  if (!ldlt_factor<NN>(a, n, sigma, fa)) return std::numeric_limits<double>::quiet_NaN();
-  // Start: a fixed vector with no special symmetry (a Laplacian's eigenvectors are often sign patterns).
-  double norm = 0.0;
-  for (int i = 0; i < n; ++i) {
-    u[i] = 1.0 + 0.618034 * static_cast<double>((i * 7) % 11) / 11.0;
-    norm += u[i] * u[i];
-  }
-  norm = 1.0 / std::sqrt(norm);
-  for (int i = 0; i < n; ++i) u[i] *= norm;
-  double prev_r = std::numeric_limits<double>::infinity();
-  for (int it = 0; it < 60; ++it) {
-    for (int i = 0; i < n; ++i) w[i] = u[i];
-    ldlt_solve<NN>(fa, n, w);
-    double ww = 0.0;
-    for (int i = 0; i < n; ++i) ww += w[i] * w[i];
-    const double wn = std::sqrt(ww);
-    if (!(wn > 0.0) || !std::isfinite(wn)) return std::numeric_limits<double>::quiet_NaN();
-    const double inv = 1.0 / wn;
-    double c = 0.0;
-    for (int i = 0; i < n; ++i) {
-      w[i] *= inv;
-      c += w[i] * u[i];
-    }
-    // A w = sigma w + u / |w|: rq = sigma + (w . u) / |w|, r = |u - (w . u) w| / |w|.
-    double rr = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double e = u[i] - c * w[i];
-      rr += e * e;
-    }
-    const double rq = sigma + c * inv;
-    const double r = std::sqrt(rr) * inv;
-    for (int i = 0; i < n; ++i) u[i] = w[i];
-    const double scale = std::max(1.0, std::abs(rq));
-    if (!certify) {
-      if (r <= 1e-6 * scale) return rq;
-    } else {
-      const double tol = 1e-11 * scale;
-      if (r <= tol) return rq;
-      // Bracket: rq >= lambda_min always; once r is small the Rayleigh quotient is accurate to ~r^2 / gap, so
-      // A - (rq - tol) I usually factors, proving lambda_min > rq - tol: rq is then within tol as well.
-      if (r <= 1e-6 * scale && ldlt_factor<NN>(a, n, rq - tol, fb)) return rq;
-    }
-    const double trial = rq - 2.0 * r;
-    if (r > 0.05 * prev_r && trial > sigma && ldlt_factor<NN>(a, n, trial, fb)) {
-      sigma = trial;
-      std::swap(fa, fb);
-    }
-    prev_r = r;
-  }
-  return std::numeric_limits<double>::quiet_NaN();
-}
-
-/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written) from the LDL^T `f` of
-/// A - shift I (ldlt_factor): the columns of X = L^{-1} are stored as the rows of `x` (x[j][i] = X_ij, i >= j,
-/// so every inner product runs over contiguous memory), then B_ij = sum_{k >= max(i, j)} X_ki X_kj / D_k.
-/// False when A - shift I is not positive definite. `x` and `y` are N x N scratch.
-template <int NN>
-bool inverse_ldlt(const double* a, int n_runtime, double shift, double* f, double* x, double* y, double* b) noexcept {
-  const int n = NN > 0 ? NN : n_runtime;
-  if (!ldlt_factor<NN>(a, n, shift, f)) return false;
-  for (int j = 0; j < n; ++j) {
-    double* xj = x + j * n;
-    double* yj = y + j * n;
-    xj[j] = 1.0;
-    for (int i = j + 1; i < n; ++i) {
-      const double* fi = f + i * n;
-      double s = -fi[j];
-      for (int k = j + 1; k < i; ++k) s -= fi[k] * xj[k];
-      xj[i] = s;
-    }
-    for (int k = j; k < n; ++k) yj[k] = xj[k] / f[k * n + k];  // X_kj / D_k
-  }
-  for (int i = 0; i < n; ++i) {
-    const double* xi = x + i * n;
-    for (int j = 0; j <= i; ++j) {
-      const double* yj = y + j * n;
-      double s = 0.0;
-      for (int k = i; k < n; ++k) s += xi[k] * yj[k];
-      b[i * n + j] = s;
-      b[j * n + i] = s;
-    }
-  }
-  return true;
-}
-
-/// The same by Gauss-Jordan elimination in place without pivoting: step k divides row k by the pivot and clears
-/// column k from every other row. That is N^3 multiply-adds against N^3 / 2 for inverse_ldlt(), but on whole
-/// contiguous rows: 1.4x faster at N = 10, where the short triangular loops of inverse_ldlt() dominate (Decider uses
-/// it up to N = 16). The pivots are those of the LDL^T factorisation, so A - shift I is positive definite iff all
-/// are positive; false at the first that is not.
-template <int NN>
-bool inverse_spd(const double* a, int n_runtime, double shift, double* b) noexcept {
-  const int n = NN > 0 ? NN : n_runtime;
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < i; ++j) b[i * n + j] = b[j * n + i] = a[i * n + j];
-    b[i * n + i] = a[i * n + i] - shift;
-  }
-  for (int k = 0; k < n; ++k) {
-    double* bk = b + k * n;
-    const double p = bk[k];
-    if (!(p > 0.0)) return false;
-    const double ip = 1.0 / p;
-    bk[k] = 1.0;
-    for (int l = 0; l < n; ++l) bk[l] *= ip;
-    for (int i = 0; i < n; ++i) {
-      double* bi = b + i * n;
-      const double m = bi[k];
-      if (i == k || m == 0.0) continue;
-      bi[k] = 0.0;
-      for (int l = 0; l < n; ++l) bi[l] -= m * bk[l];
-    }
-  }
-  return true;
+  return std::max(0, dk::ldlt_factor<0, dk::Pivots::nonzero>(lap, n, shift, a));
 }
 
 }  // namespace
@@ -260,9 +66,9 @@ double Decider::lambda_min_from(const std::uint8_t* mask, double lower, bool cer
     dst[i] += mask[i] ? c : 0.0;
   }
   const double lam =
-      n_ == 10 ? inverse_iteration<10>(amat_.data(), n_, lower, certify, fac_a_.data(), fac_b_.data(),
+      n_ == 10 ? dk::inverse_iteration<10>(amat_.data(), n_, lower, certify, fac_a_.data(), fac_b_.data(),
                                        vec_u_.data(), vec_w_.data())
-               : inverse_iteration<0>(amat_.data(), n_, lower, certify, fac_a_.data(), fac_b_.data(),
+               : dk::inverse_iteration<0>(amat_.data(), n_, lower, certify, fac_a_.data(), fac_b_.data(),
                                       vec_u_.data(), vec_w_.data());
   if (std::isfinite(lam)) return lam;
   return lambda_min(mask);  // no convergence (clustered spectrum): the full eigen-solve
@@ -617,9 +423,9 @@ bool Decider::load_inverse(double shift) noexcept {
       const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
       lapc_[ij] = lap_[ij] + (i == j ? c : 0.0);
     }
-  if (n_ == 10) return inverse_spd<10>(lapc_.data(), n_, shift, binv_.data());
-  if (n_ <= 16) return inverse_spd<0>(lapc_.data(), n_, shift, binv_.data());
-  return inverse_ldlt<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
+  if (n_ == 10) return dk::inverse_spd<10>(lapc_.data(), n_, shift, binv_.data());
+  if (n_ <= 16) return dk::inverse_spd<0>(lapc_.data(), n_, shift, binv_.data());
+  return dk::inverse_ldlt<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
 }
 
 int Decider::factor_unpinned(const int* d, int m) noexcept {

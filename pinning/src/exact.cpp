@@ -23,7 +23,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "pdma/pinning/detail/cholesky.hpp"
+#include "pdma/pinning/detail/ldlt.hpp"
 #include "pdma/pinning/solver.hpp"
 
 // No auto-vectorisation in this file. Its loops run over the trailing agents of a row (1-19 at N <= 20, ~3 on
@@ -52,7 +52,7 @@ class ExactSearch {
     t_mats_.resize(nn_ * (n_ + 1));
     diag_.resize(nn_ + n_);
     complete_.assign(n_ + 1, 0);
-    for (auto* v : {&d_, &x_, &y_, &wd_}) v->resize(n_);
+    for (auto* v : {&d_, &x_, &y_}) v->resize(n_);
     sum_.resize(n_ + 1);
     s_.assign(n_, 0);
     best_.assign(n_, 0);
@@ -213,26 +213,6 @@ class ExactSearch {
     }
   }
 
-  // One right-looking LDL^T step on the upper triangle of a row-major matrix: eliminates row/column i of `src`
-  // with pivot d into rows > i of `dst` (dst may be src), and stores the unit factor column in col[i+1..n-1].
-  // Returns r = the sum of src(i, j) over j > i. Row i is contiguous, so the factor column is read in one sweep.
-  double eliminate_step(const double* src, double* dst, double* col, int i, double d) const {
-    const double inv = 1.0 / d;
-    double r = 0.0;
-    for (int j = i + 1; j < n_; ++j) {
-      const double v = src[idx(i, j)];
-      col[j] = v * inv;
-      r += v;
-    }
-    for (int j = i + 1; j < n_; ++j) {
-      const double f = src[idx(i, j)];
-      const double* s = src + idx(j, 0);
-      double* o = dst + idx(j, 0);
-      for (int l = j; l < n_; ++l) o[l] = s[l] - f * col[l];
-    }
-    return r;
-  }
-
   // Eliminates agent i with pivot d > 0 (T_i(i, i), plus C when pinned): T_{i+1} = T_i - T_i(:, i) T_i(i, :) / d
   // on rows/columns > i, keeping the LDL^T factor column of agent i. Forms T_{i+1}'s diagonal and row i+1 only
   // (the rest when the search descends below i+1); completes T_i first if needed. The sum of T_{i+1}'s entries
@@ -276,7 +256,7 @@ class ExactSearch {
     double prev = 0.0, dprev = 0.0;
     Iter state = Iter::unsettled;
     for (int it = 0; it < 24; ++it) {
-      solve_ldl(lcol_.data(), d_.data(), x_.data(), y_.data());
+      detail::ldlt_solve<0, detail::Storage::columns>(lcol_.data(), d_.data(), n_, x_.data(), y_.data());
       double xy = 0.0, yy = 0.0;
       for (int i = 0; i < n_; ++i) {
         xy += x_[i] * y_[i];
@@ -311,9 +291,16 @@ class ExactSearch {
   // Rayleigh-quotient iteration from x_ (unpivoted LDL^T of M_S - rho I in scratch storage): lowers the upper
   // bound rho when inverse iteration converged slowly.
   void polish(double& rho) {
+    for (int i = 0; i < n_; ++i) {  // lower triangle of M_S into w_
+      const double* ai = &a_[idx(i, 0)];
+      double* wi = &w_[idx(i, 0)];
+      for (int j = 0; j < i; ++j) wi[j] = ai[j];
+      wi[i] = ai[i] + (s_[i] ? c_ : 0.0);
+    }
     for (int it = 0; it < 8; ++it) {
-      if (!factor_shifted(rho)) break;  // an exactly singular M_S - rho I: rho is an eigenvalue
-      solve_ldl(wcol_.data(), wd_.data(), x_.data(), y_.data());
+      // An exactly singular M_S - rho I: rho is an eigenvalue.
+      if (detail::ldlt_factor<0, detail::Pivots::nonzero>(w_.data(), n_, rho, wcol_.data()) < 0) break;
+      detail::ldlt_solve(wcol_.data(), nullptr, n_, x_.data(), y_.data());
       if (!normalise_into_x()) break;
       const double next = rayleigh(x_.data());
       const bool settled = std::abs(next - rho) <= 1e-15 * std::abs(rho);
@@ -332,22 +319,6 @@ class ExactSearch {
       eliminate(i, d);
     }
     return n_;
-  }
-
-  // y = (L D L^T)^{-1} x for a unit lower factor stored by columns (col(q)[i] = L(i, q), i > q) and pivots d.
-  void solve_ldl(const double* lc, const double* d, const double* x, double* y) const {
-    for (int i = 0; i < n_; ++i) y[i] = x[i];
-    for (int q = 0; q < n_; ++q) {
-      const double* c = lc + idx(q, 0);
-      const double yq = y[q];
-      for (int i = q + 1; i < n_; ++i) y[i] -= c[i] * yq;
-    }
-    for (int i = n_ - 1; i >= 0; --i) {  // the division by the pivot, then the back substitution
-      const double* c = lc + idx(i, 0);
-      double v = y[i] / d[i];
-      for (int q = i + 1; q < n_; ++q) v -= c[q] * y[q];
-      y[i] = v;
-    }
   }
 
   // x = y / |y|; false when y is not finite or zero.
@@ -371,28 +342,6 @@ class ExactSearch {
     for (int i = 0; i < n_; ++i)
       if (s_[i]) p += x[i] * x[i];
     return q + c_ * p;
-  }
-
-  // Upper triangle of M_S - sigma I into the scratch matrix w_.
-  void load_shifted(double sigma) {
-    for (int i = 0; i < n_; ++i) {
-      const double* ai = &a_[idx(i, 0)];
-      double* wi = &w_[idx(i, 0)];
-      wi[i] = ai[i] + (s_[i] ? c_ : 0.0) - sigma;
-      for (int j = i + 1; j < n_; ++j) wi[j] = ai[j];
-    }
-  }
-
-  // Unpivoted LDL^T of M_S - sigma I into wcol_, wd_; false on a zero or non-finite pivot.
-  bool factor_shifted(double sigma) {
-    load_shifted(sigma);
-    for (int i = 0; i < n_; ++i) {
-      const double d = w_[idx(i, i)];
-      if (d == 0.0 || !std::isfinite(d)) return false;
-      wd_[i] = d;
-      eliminate_step(w_.data(), w_.data(), &wcol_[idx(i, 0)], i, d);
-    }
-    return true;
   }
 
   // A leaf: S is a k-set with lambda_min(M_S) > t. It replaces the incumbent only when better by more than the
@@ -520,7 +469,7 @@ class ExactSearch {
   std::vector<double> sum_;      // sum of all entries of T_i
   std::vector<std::uint8_t> s_, best_;
   std::vector<int> comp_last_, comp_of_, comp_pins_;
-  std::vector<double> x_, y_, w_, wcol_, wd_;
+  std::vector<double> x_, y_, w_, wcol_;  // vectors; N x N scratch (feasible(), polish())
   int n_comp_ = 0;
   int k_ = 0;
   double t_ = 0.0, mu_feasible_ = 0.0, best_lambda_ = 0.0;

@@ -6,7 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "pdma/pinning/detail/cholesky.hpp"
+#include "pdma/pinning/detail/ldlt.hpp"
 
 namespace pdma::pinning {
 
@@ -85,7 +85,7 @@ bool RateEvaluator::feasible(const std::uint8_t* pinned) {
     for (int j = 0; j <= i; ++j)
       a[static_cast<std::size_t>(i) * n_ + j] =
           laplacian_(i, j) + (i == j ? (pinned[i] ? params_.pinning_gain : 0.0) - shift : 0.0);
-  return detail::cholesky_in_place(a, n_);
+  return detail::ldl_positive_definite(a, n_);
 }
 
 double RateEvaluator::lambda_min(const std::uint8_t* pinned) {

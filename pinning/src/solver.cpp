@@ -8,7 +8,7 @@
 #include <string>
 
 #include "pdma/core/error.hpp"
-#include "pdma/pinning/detail/cholesky.hpp"
+#include "pdma/pinning/detail/ldlt.hpp"
 
 namespace pdma::pinning {
 

@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
-#include "pdma/pinning/detail/cholesky.hpp"
+#include "pdma/pinning/detail/ldlt.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/rate.hpp"
 
@@ -113,44 +113,17 @@ class Workspace {
     return rho;
   }
 
-  // Unpivoted LDL^T of m_ - sigma I into buf_ (strict lower: L, diagonal: D); false on a zero or non-finite
-  // pivot; positive_ tells whether every pivot was > 0.
+  // Unpivoted LDL^T of m_ - sigma I into buf_ (detail::ldlt_factor: Pivots::nonzero, Divide::exact); false on a zero or
+  // non-finite pivot; positive_ tells whether every pivot was > 0. m_ is symmetric, so its column-major storage
+  // read row-major is the same matrix.
   bool factor(double sigma) {
-    const int n = n_;
-    double* a = buf_.data();
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j <= i; ++j) a[i * n + j] = m_(i, j) - (i == j ? sigma : 0.0);
-    positive_ = true;
-    for (int i = 0; i < n; ++i) {
-      const double d = a[i * n + i];
-      if (d == 0.0 || !std::isfinite(d)) return false;
-      if (d < 0.0) positive_ = false;
-      for (int j = i + 1; j < n; ++j) {
-        const double f = a[j * n + i];
-        const double lji = f / d;
-        for (int l = i + 1; l <= j; ++l) a[j * n + l] -= lji * a[l * n + i];
-      }
-      for (int j = i + 1; j < n; ++j) a[j * n + i] /= d;
-    }
-    return true;
+    const int negative = ldlt_factor<0, Pivots::nonzero, Divide::exact>(m_.data(), n_, sigma, buf_.data());
+    positive_ = negative == 0;
+    return negative >= 0;
   }
 
   // y = (L D L^T)^{-1} x with the factor in buf_.
-  void solve() {
-    const int n = n_;
-    const double* a = buf_.data();
-    for (int i = 0; i < n; ++i) {
-      double v = x_[i];
-      for (int q = 0; q < i; ++q) v -= a[i * n + q] * y_[q];
-      y_[i] = v;
-    }
-    for (int i = 0; i < n; ++i) y_[i] /= a[i * n + i];
-    for (int i = n - 1; i >= 0; --i) {
-      double v = y_[i];
-      for (int q = i + 1; q < n; ++q) v -= a[q * n + i] * y_[q];
-      y_[i] = v;
-    }
-  }
+  void solve() { ldlt_solve(buf_.data(), nullptr, n_, x_.data(), y_.data()); }
 
   bool normalise() {
     double yy = 0.0;

@@ -44,7 +44,7 @@ class RateEvaluator {
   /// Loads a Laplacian (N x N) to test pinning sets against.
   void set_laplacian(const Eigen::Ref<const Eigen::MatrixXd>& laplacian);
   void set_graph(const Graph& g);
-  /// rate(S) >= rho* (up to a relative 1e-12), by a Cholesky factorisation of L + C Psi_S - mu* I.
+  /// rate(S) >= rho* (up to a relative 1e-12), by an LDL^T test of L + C Psi_S - mu* I (all pivots > 0).
   /// `pinned[i]` != 0 marks agent i. No heap allocation.
   bool feasible(const std::uint8_t* pinned);
   /// lambda_min(L + C Psi_S) (symmetric eigen-solver on preallocated storage).

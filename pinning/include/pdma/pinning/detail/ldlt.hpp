@@ -1,0 +1,266 @@
+// Internal: the small dense symmetric kernels behind every feasibility test and lambda_min of (33)-(34): the
+// positive-definiteness test, the unpivoted LDL^T factorisation and its solve, shifted inverse iteration and the
+// inverse of a positive definite matrix. Used by the exact solver, the heuristic solvers' workspace, the rate
+// evaluator and the decoder (pdma::infer); not part of the public API.
+//
+// Storage: row-major N x N arrays; a kernel reads the lower triangle of its input (entry (i, j), j <= i, at
+// a[i N + j]) unless it says otherwise. A factor in Storage::rows keeps D on the diagonal and the unit lower factor
+// below it (L(i, q) at f[i N + q]); in Storage::columns the factor is stored by columns (L(i, q) at f[q N + i]) with
+// the pivots in a separate array. The template argument NN > 0 fixes N at compile time (the caller's n is then
+// ignored); NN = 0 reads it at run time. No kernel allocates.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <utility>
+
+#include "pdma/pinning/rate.hpp"
+
+namespace pdma::pinning::detail {
+
+/// Relative tolerance of the feasibility test and of the tie rule: rate(S) >= rho* (1 - kRelTol) is feasible.
+inline constexpr double kRelTol = 1e-12;
+
+/// The shift of the feasibility test: mu* (1 - kRelTol), so that S is feasible iff L + C Psi_S - shift I is
+/// positive definite.
+inline double feasibility_shift(const RateParams& p) noexcept { return p.mu_star() * (1.0 - kRelTol); }
+
+/// Positive-definiteness test of the lower triangle of a row-major n x n matrix by a right-looking LDL^T
+/// elimination in place (overwritten): true iff every pivot is > 0; stops at the first that is not. No square roots
+/// and no divisions in the dependency chain; zero multipliers (most of a sparse Laplacian's) are skipped, which
+/// changes no value.
+template <int NN = 0>
+inline bool ldl_positive_definite(double* a, int n_runtime) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  for (int i = 0; i < n; ++i) {
+    const double d = a[i * n + i];
+    if (!(d > 0.0)) return false;
+    const double inv = 1.0 / d;
+    for (int j = i + 1; j < n; ++j) {
+      double* rj = a + j * n;
+      const double f = rj[i] * inv;
+      if (f == 0.0) continue;
+      for (int l = i + 1; l <= j; ++l) rj[l] -= f * a[l * n + i];
+    }
+  }
+  return true;
+}
+
+/// Which pivots an LDL^T factorisation accepts: Pivots::positive stops at the first pivot <= 0 (a positive
+/// definiteness test that also keeps the factor); Pivots::nonzero factors an indefinite matrix and stops only at a
+/// zero or non-finite pivot (Sylvester's law of inertia then counts the negative eigenvalues).
+enum class Pivots { positive, nonzero };
+
+/// How the multipliers l_ji = a_ji / d_i are formed: Divide::reciprocal multiplies by 1 / d_i (one division per
+/// pivot), Divide::exact divides (correctly rounded). The two differ in the last bit of some entries; each caller
+/// keeps the one its recorded results were computed with (the heuristic solvers' Rayleigh iteration: exact).
+enum class Divide { reciprocal, exact };
+
+/// Unpivoted LDL^T of A - shift I (A symmetric, row-major, lower triangle read) into `f` in Storage::rows. Returns
+/// the number of negative pivots (always 0 under Pivots::positive), or -1 when the rule stops the factorisation
+/// (Pivots::positive: a pivot <= 0; Pivots::nonzero: a zero or non-finite pivot). `f` may be `a`.
+template <int NN = 0, Pivots rule = Pivots::positive, Divide divide = Divide::reciprocal>
+inline int ldlt_factor(const double* a, int n_runtime, double shift, double* f) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < i; ++j) f[i * n + j] = a[i * n + j];
+    f[i * n + i] = a[i * n + i] - shift;
+  }
+  int negative = 0;
+  for (int i = 0; i < n; ++i) {
+    const double d = f[i * n + i];
+    if constexpr (rule == Pivots::positive) {
+      if (!(d > 0.0)) return -1;
+    } else {
+      if (d == 0.0 || !std::isfinite(d)) return -1;
+      negative += d < 0.0;
+    }
+    const double inv = 1.0 / d;
+    for (int j = i + 1; j < n; ++j) {
+      const double m = divide == Divide::exact ? f[j * n + i] / d : f[j * n + i] * inv;
+      if (m == 0.0) continue;
+      for (int l = i + 1; l <= j; ++l) f[j * n + l] -= m * f[l * n + i];
+    }
+    for (int j = i + 1; j < n; ++j) {
+      if constexpr (divide == Divide::exact) {
+        f[j * n + i] /= d;
+      } else {
+        f[j * n + i] *= inv;
+      }
+    }
+  }
+  return negative;
+}
+
+/// Where an LDL^T factor lives (see the file comment).
+enum class Storage { rows, columns };
+
+/// Solves L D L^T y = x. Storage::rows: the factor of ldlt_factor in `f`, `d` unused. Storage::columns: L(i, q) at
+/// f[q N + i] (i > q) and the pivots in `d`. Both run the same operations in the same order (forward substitution,
+/// the division by the pivots, back substitution), so the same factor gives the same bits; each sweeps its storage
+/// contiguously. `y` may be `x`.
+template <int NN = 0, Storage storage = Storage::rows>
+inline void ldlt_solve(const double* f, const double* d, int n_runtime, const double* x, double* y) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  if (y != x)
+    for (int i = 0; i < n; ++i) y[i] = x[i];
+  if constexpr (storage == Storage::rows) {
+    for (int i = 1; i < n; ++i) {
+      double s = y[i];
+      for (int q = 0; q < i; ++q) s -= f[i * n + q] * y[q];
+      y[i] = s;
+    }
+    for (int i = 0; i < n; ++i) y[i] /= f[i * n + i];
+    for (int i = n - 2; i >= 0; --i) {
+      double s = y[i];
+      for (int q = i + 1; q < n; ++q) s -= f[q * n + i] * y[q];
+      y[i] = s;
+    }
+  } else {
+    for (int q = 0; q < n; ++q) {
+      const double* c = f + q * n;
+      const double yq = y[q];
+      for (int i = q + 1; i < n; ++i) y[i] -= c[i] * yq;
+    }
+    for (int i = n - 1; i >= 0; --i) {
+      const double* c = f + i * n;
+      double v = y[i] / d[i];
+      for (int q = i + 1; q < n; ++q) v -= c[q] * y[q];
+      y[i] = v;
+    }
+  }
+}
+
+/// lambda_min of A (symmetric, row-major, lower triangle read; A - lower I positive definite) by shifted inverse
+/// iteration: each step solves (A - sigma I) w = u, u <- w / |w|; the Rayleigh quotient rq (>= lambda_min) and the
+/// residual r = |A u - rq u| follow from the solve without a product with A (A u = sigma u + u_prev / |w|), and
+/// [rq - r, rq + r] holds an eigenvalue. When the residual falls by less than 20x in a step the shift is raised to
+/// rq - 2 r if A - (rq - 2 r) I still factors (a certified lower bound; a raise costs a factorisation, about three
+/// steps). `certify`: stops at r <= 1e-11 max(1, rq) (|rq - lambda_min| <= r), or earlier at the bracket
+/// certificate: once r <= 1e-6 max(1, rq) a factorisation of A - (rq - tol) I is tried, and if it succeeds
+/// lambda_min lies in (rq - tol, rq]. Otherwise (a value that only ranks candidates): stops at r <= 1e-6 max(1, rq),
+/// where rq is within ~r^2 / gap of the eigenvalue. Returns rq; NaN when 60 steps do not get there. `fa`, `fb`:
+/// N x N scratch; `u`, `w`: N scratch.
+template <int NN = 0>
+inline double inverse_iteration(const double* a, int n_runtime, double lower, bool certify, double* fa, double* fb,
+                                double* u, double* w) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  double sigma = lower;
+  if (ldlt_factor<NN>(a, n, sigma, fa) < 0) return std::numeric_limits<double>::quiet_NaN();
+  // Start: a fixed vector with no special symmetry (a Laplacian's eigenvectors are often sign patterns).
+  double norm = 0.0;
+  for (int i = 0; i < n; ++i) {
+    u[i] = 1.0 + 0.618034 * static_cast<double>((i * 7) % 11) / 11.0;
+    norm += u[i] * u[i];
+  }
+  norm = 1.0 / std::sqrt(norm);
+  for (int i = 0; i < n; ++i) u[i] *= norm;
+  double prev_r = std::numeric_limits<double>::infinity();
+  for (int it = 0; it < 60; ++it) {
+    ldlt_solve<NN>(fa, nullptr, n, u, w);
+    double ww = 0.0;
+    for (int i = 0; i < n; ++i) ww += w[i] * w[i];
+    const double wn = std::sqrt(ww);
+    if (!(wn > 0.0) || !std::isfinite(wn)) return std::numeric_limits<double>::quiet_NaN();
+    const double inv = 1.0 / wn;
+    double c = 0.0;
+    for (int i = 0; i < n; ++i) {
+      w[i] *= inv;
+      c += w[i] * u[i];
+    }
+    // A w = sigma w + u / |w|: rq = sigma + (w . u) / |w|, r = |u - (w . u) w| / |w|.
+    double rr = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double e = u[i] - c * w[i];
+      rr += e * e;
+    }
+    const double rq = sigma + c * inv;
+    const double r = std::sqrt(rr) * inv;
+    for (int i = 0; i < n; ++i) u[i] = w[i];
+    const double scale = std::max(1.0, std::abs(rq));
+    if (!certify) {
+      if (r <= 1e-6 * scale) return rq;
+    } else {
+      const double tol = 1e-11 * scale;
+      if (r <= tol) return rq;
+      // Bracket: rq >= lambda_min always; once r is small the Rayleigh quotient is accurate to ~r^2 / gap, so
+      // A - (rq - tol) I usually factors, proving lambda_min > rq - tol: rq is then within tol as well.
+      if (r <= 1e-6 * scale && ldlt_factor<NN>(a, n, rq - tol, fb) >= 0) return rq;
+    }
+    const double trial = rq - 2.0 * r;
+    if (r > 0.05 * prev_r && trial > sigma && ldlt_factor<NN>(a, n, trial, fb) >= 0) {
+      sigma = trial;
+      std::swap(fa, fb);
+    }
+    prev_r = r;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written) from the LDL^T `f` of
+/// A - shift I: the columns of X = L^{-1} are stored as the rows of `x` (x[j][i] = X_ij, i >= j, so every inner
+/// product runs over contiguous memory), then B_ij = sum_{k >= max(i, j)} X_ki X_kj / D_k. False when A - shift I is
+/// not positive definite. `f`, `x` and `y` are N x N scratch. N^3 / 2 multiply-adds.
+template <int NN = 0>
+inline bool inverse_ldlt(const double* a, int n_runtime, double shift, double* f, double* x, double* y,
+                         double* b) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  if (ldlt_factor<NN>(a, n, shift, f) < 0) return false;
+  for (int j = 0; j < n; ++j) {
+    double* xj = x + j * n;
+    double* yj = y + j * n;
+    xj[j] = 1.0;
+    for (int i = j + 1; i < n; ++i) {
+      const double* fi = f + i * n;
+      double s = -fi[j];
+      for (int k = j + 1; k < i; ++k) s -= fi[k] * xj[k];
+      xj[i] = s;
+    }
+    for (int k = j; k < n; ++k) yj[k] = xj[k] / f[k * n + k];  // X_kj / D_k
+  }
+  for (int i = 0; i < n; ++i) {
+    const double* xi = x + i * n;
+    for (int j = 0; j <= i; ++j) {
+      const double* yj = y + j * n;
+      double s = 0.0;
+      for (int k = i; k < n; ++k) s += xi[k] * yj[k];
+      b[i * n + j] = s;
+      b[j * n + i] = s;
+    }
+  }
+  return true;
+}
+
+/// The same inverse by Gauss-Jordan elimination in place without pivoting: step k divides row k by the pivot and
+/// clears column k from every other row. N^3 multiply-adds against N^3 / 2 for inverse_ldlt(), but on whole
+/// contiguous rows: faster for small N (1.4x at N = 10), where inverse_ldlt()'s short triangular loops dominate. The
+/// pivots are those of the LDL^T factorisation, so A - shift I is positive definite iff all are positive; false at
+/// the first that is not.
+template <int NN = 0>
+inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < i; ++j) b[i * n + j] = b[j * n + i] = a[i * n + j];
+    b[i * n + i] = a[i * n + i] - shift;
+  }
+  for (int k = 0; k < n; ++k) {
+    double* bk = b + k * n;
+    const double p = bk[k];
+    if (!(p > 0.0)) return false;
+    const double ip = 1.0 / p;
+    bk[k] = 1.0;
+    for (int l = 0; l < n; ++l) bk[l] *= ip;
+    for (int i = 0; i < n; ++i) {
+      double* bi = b + i * n;
+      const double m = bi[k];
+      if (i == k || m == 0.0) continue;
+      bi[k] = 0.0;
+      for (int l = 0; l < n; ++l) bi[l] -= m * bk[l];
+    }
+  }
+  return true;
+}
+
+}  // namespace pdma::pinning::detail
