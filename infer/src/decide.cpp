@@ -8,11 +8,14 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <span>
 #include <stdexcept>
 #include <string>
 
 #include "pdma/core/error.hpp"
 #include "pdma/pinning/detail/ldlt.hpp"
+#include "pdma/pinning/solver.hpp"
 
 namespace pdma::infer {
 namespace {
@@ -49,7 +52,96 @@ int eigenvalues_below(const double* lap, int n, double shift, double* a) noexcep
 
 }  // namespace
 
-bool Decider::positive_definite_at(const std::uint8_t* mask, double shift) noexcept {
+/// The Decider's workspace and decoding steps. Every member is a value (vectors, the evaluator, the solver), so a
+/// copy owns storage of its own.
+class Decider::Impl {
+ public:
+  Impl(const Model& model, const DecideOptions& options, std::size_t max_batch);
+
+  const Model& model() const noexcept { return *model_; }
+  const DecideOptions& options() const noexcept { return options_; }
+  void decide(const pinning::Graph& g, Decision& out);
+  const Decision& decide(const pinning::Graph& g);
+  const Decision& decide(std::span<const double> laplacian_vector);
+  const Decision& decide(std::span<const float> laplacian_vector);
+  void decide_batch(const float* laplacian_vectors, std::size_t count, std::span<Decision> out);
+  void decide_batch(std::span<const pinning::Graph> graphs, std::span<Decision> out);
+
+ private:
+  void check_vector(const float* v) const;
+  void load_laplacian(const float* v);
+  void decode(const float* scores, Decision& out);
+  struct FullTests;
+  struct SchurTests;
+  template <class Tests>
+  bool decode_certified(Decision& out, Tests& tests);
+  bool add_drop(Decision& out, int& count) noexcept;
+  bool load_inverse(double shift) noexcept;
+  int factor_unpinned(const int* d, int m) noexcept;
+  int unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept;
+  bool certify_lambda(const std::uint8_t* mask) noexcept;
+  void finish(Decision& out);
+  void decode_exact(Decision& out);
+  void size_decision(Decision& d) const;
+  bool feasible(const std::uint8_t* mask) noexcept;
+  bool positive_definite_at(const std::uint8_t* mask, double shift) noexcept;
+  double lambda_min(const std::uint8_t* mask);
+  double lambda_min_from(const std::uint8_t* mask, double lower, bool certify);
+  bool drop_pass(std::uint8_t* mask, int& count) noexcept;
+  void rank_mask(std::uint32_t ranks, std::uint8_t* mask) const noexcept;
+  void find_components() noexcept;
+  void count_component_bound() noexcept;
+  /// Lower bound on the size of every feasible set of the current graph (find_components() computes it).
+  int component_bound() const noexcept { return comp_bound_; }
+
+  const Model* model_;
+  DecideOptions options_;
+  float threshold_;
+  int n_;
+  int d_;
+  std::size_t max_batch_;
+  std::vector<float> input_, scratch_, batch_in_, batch_out_, batch_scratch_;
+  std::vector<double> lap_, chol_;   // the Laplacian (row-major) and the LDL^T workspace
+  double shift_ = 0.0;
+  Eigen::MatrixXd laplacian_;
+  pinning::RateEvaluator evaluator_; // lambda_min by a full eigen-solve: the fallback of lambda_min_from()
+  bool evaluator_loaded_ = false;
+  std::vector<int> order_;           // agents by descending score
+  std::vector<std::uint8_t> trial_;
+  std::vector<int> combo_;
+  std::vector<std::uint8_t> best_;
+  double lambda_ = 0.0;   // lambda_min of the decided set when the rate search computed it
+  bool have_lambda_ = false;
+  bool lambda_certified_ = false;  // lambda_ carries the bracket certificate (else finish() tests it)
+  // Inverse iteration (lambda_min_from): the matrix L + C Psi, two LDL^T factors, two vectors.
+  std::vector<double> amat_, fac_a_, fac_b_, vec_u_, vec_w_;
+  // Subsets of the top `search_ranks_` ranks as bit masks of ranks, per cardinality, by rank sum (then
+  // lexicographic): subsets_[c] for c = 0..search_ranks_. Built in the constructor.
+  int search_ranks_ = 0;
+  std::vector<std::vector<std::uint32_t>> subsets_;
+  // Connected components of the current graph (labels, and the agents of each) for pruning the searches.
+  std::vector<int> comp_, comp_stack_, comp_first_, comp_next_;
+  int n_comp_ = 0;
+  // Decoding::guided_exact: the solver and its warm start (vectors reserved at construction).
+  pinning::ExactSolver exact_;
+  pinning::ExactHint hint_;
+  pinning::Graph graph_, empty_graph_;  // the current graph, rebuilt from the Laplacian (storage reused)
+  int comp_bound_ = 1;
+  // Schur-complement tests (SchurTests): B = (L + (C - s) I)^{-1} at the shift `inv_shift_`; a set S is
+  // feasible at s iff I - C B_UU is positive definite, U the unpinned agents (Haynsworth inertia additivity), a
+  // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
+  // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
+  // pivots' inverses in `spiv_`).
+  std::vector<double> lapc_, binv_, xinv_, sfac_, swk_, spiv_;
+  std::vector<int> fac_u_, list_u_;
+  int fac_len_ = 0;
+  bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
+  double inv_shift_ = 0.0;
+  std::vector<std::uint32_t> comp_ranks_;  // per component: the ranks of its agents, as a bit mask
+  Decision decision_;
+};
+
+bool Decider::Impl::positive_definite_at(const std::uint8_t* mask, double shift) noexcept {
   const double c = model_->decision().pinning_gain;
   switch (n_) {
     case 10: return positive_definite<10>(lap_.data(), mask, n_, c, shift, chol_.data());
@@ -57,7 +149,7 @@ bool Decider::positive_definite_at(const std::uint8_t* mask, double shift) noexc
   }
 }
 
-double Decider::lambda_min_from(const std::uint8_t* mask, double lower, bool certify) {
+double Decider::Impl::lambda_min_from(const std::uint8_t* mask, double lower, bool certify) {
   const double c = model_->decision().pinning_gain;
   for (int i = 0; i < n_; ++i) {
     const double* row = lap_.data() + static_cast<std::size_t>(i) * n_;
@@ -74,13 +166,13 @@ double Decider::lambda_min_from(const std::uint8_t* mask, double lower, bool cer
   return lambda_min(mask);  // no convergence (clustered spectrum): the full eigen-solve
 }
 
-void Decider::rank_mask(std::uint32_t ranks, std::uint8_t* mask) const noexcept {
+void Decider::Impl::rank_mask(std::uint32_t ranks, std::uint8_t* mask) const noexcept {
   for (int i = 0; i < n_; ++i) mask[i] = 0;
   for (int r = 0; ranks != 0; ++r, ranks >>= 1)
     if (ranks & 1u) mask[order_[r]] = 1;
 }
 
-void Decider::find_components() noexcept {
+void Decider::Impl::find_components() noexcept {
   for (int i = 0; i < n_; ++i) comp_[i] = -1;
   n_comp_ = 0;
   for (int s = 0; s < n_; ++s) {
@@ -102,7 +194,7 @@ void Decider::find_components() noexcept {
   count_component_bound();
 }
 
-void Decider::count_component_bound() noexcept {
+void Decider::Impl::count_component_bound() noexcept {
   // Component W (indicator x): lambda_min(L + C Psi_S) <= x^T (L + C Psi_S) x / |W| = C |S & W| / |W|, so W needs
   // at least mu* |W| / C pins (and at least one); the sum over the components bounds every feasible set's size.
   const double per_agent = shift_ / model_->decision().pinning_gain * (1.0 - 1e-9);
@@ -114,23 +206,7 @@ void Decider::count_component_bound() noexcept {
   comp_bound_ = std::min(bound, n_);
 }
 
-bool Decider::hits_every_component(const std::uint8_t* mask) noexcept {
-  if (n_comp_ <= 1) {
-    for (int i = 0; i < n_; ++i)
-      if (mask[i]) return true;
-    return false;
-  }
-  for (int k = 0; k < n_comp_; ++k) comp_stack_[k] = 0;
-  int hit = 0;
-  for (int i = 0; i < n_; ++i)
-    if (mask[i] && !comp_stack_[comp_[i]]) {
-      comp_stack_[comp_[i]] = 1;
-      ++hit;
-    }
-  return hit == n_comp_;
-}
-
-bool Decider::drop_pass(std::uint8_t* mask, int& count) noexcept {
+bool Decider::Impl::drop_pass(std::uint8_t* mask, int& count) noexcept {
   // No set of fewer than component_bound() (>= 1) pins meets rho*: the pass ends there without a test.
   bool dropped = false;
   for (int r = n_ - 1; r >= 0 && count > component_bound(); --r) {
@@ -147,7 +223,7 @@ bool Decider::drop_pass(std::uint8_t* mask, int& count) noexcept {
   return dropped;
 }
 
-bool Decider::feasible(const std::uint8_t* mask) noexcept {
+bool Decider::Impl::feasible(const std::uint8_t* mask) noexcept {
   const double c = model_->decision().pinning_gain;
   switch (n_) {
     case 8: return positive_definite<8>(lap_.data(), mask, n_, c, shift_, chol_.data());
@@ -158,7 +234,7 @@ bool Decider::feasible(const std::uint8_t* mask) noexcept {
   }
 }
 
-double Decider::lambda_min(const std::uint8_t* mask) {
+double Decider::Impl::lambda_min(const std::uint8_t* mask) {
   if (!evaluator_loaded_) {
     for (int i = 0; i < n_; ++i)
       for (int j = 0; j < n_; ++j) laplacian_(i, j) = lap_[static_cast<std::size_t>(i) * n_ + j];
@@ -168,7 +244,7 @@ double Decider::lambda_min(const std::uint8_t* mask) {
   return evaluator_.lambda_min(mask);
 }
 
-Decider::Decider(const Model& model, const DecideOptions& options, std::size_t max_batch)
+Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_t max_batch)
     : model_(&model), options_(options), n_(model.n_agents()), d_(model.input_size()),
       max_batch_(max_batch), evaluator_(model.n_agents(), model.decision()), exact_(model.decision()) {
   if (options_.threshold >= 0.0f && !(options_.threshold > 0.0f && options_.threshold < 1.0f))
@@ -238,7 +314,7 @@ Decider::Decider(const Model& model, const DecideOptions& options, std::size_t m
   size_decision(decision_);
 }
 
-void Decider::size_decision(Decision& d) const {
+void Decider::Impl::size_decision(Decision& d) const {
   if (d.scores.size() != static_cast<std::size_t>(n_)) {
     d.scores.assign(n_, 0.0f);
     d.mask.assign(n_, 0);
@@ -247,7 +323,7 @@ void Decider::size_decision(Decision& d) const {
   }
 }
 
-void Decider::check_vector(const float* v) const {
+void Decider::Impl::check_vector(const float* v) const {
   // Off-diagonal entries 0 or -1; diagonal = number of -1 in its row (vectorize_laplacian layout).
   int row_start = 0;
   for (int i = 0; i < n_; ++i) {
@@ -276,7 +352,7 @@ void Decider::check_vector(const float* v) const {
   }
 }
 
-void Decider::load_laplacian(const float* v) {
+void Decider::Impl::load_laplacian(const float* v) {
   int idx = 0;
   for (int i = 0; i < n_; ++i)
     for (int j = i; j < n_; ++j, ++idx) {
@@ -286,7 +362,154 @@ void Decider::load_laplacian(const float* v) {
   evaluator_loaded_ = false;
 }
 
-void Decider::decode(const float* scores, Decision& out) {
+/// The tests of the score-guided searches, every verdict an N x N LDL^T test (the reference, and the fallback of
+/// SchurTests). A candidate is a set of ranks (bit r: the agent of rank r is pinned); trial_ holds its mask after a
+/// passing verdict.
+struct Decider::Impl::FullTests {
+  Impl& d;
+  static constexpr bool needs_certificate = false;  // its verdicts are the certificate
+  bool usable() const noexcept { return true; }
+  bool begin_cardinality() noexcept { return true; }
+  bool feasible(std::uint32_t ranks) noexcept {
+    d.rank_mask(ranks, d.trial_.data());
+    return d.feasible(d.trial_.data());
+  }
+  bool begin_rate(double) noexcept { return true; }
+  bool passes(std::uint32_t ranks, double s) noexcept {
+    d.rank_mask(ranks, d.trial_.data());
+    return d.positive_definite_at(d.trial_.data(), s);
+  }
+};
+
+/// The same verdicts (up to rounding) as Schur complements on the unpinned agents U: S passes at shift s iff
+/// I - C B_UU is positive definite, B = (L + (C - s) I)^{-1} loaded once per search (load_inverse); consecutive
+/// candidates share the leading rows of the |U| x |U| LDL^T (factor_unpinned). Needs C > the shift. The rate
+/// search loads B at the incumbent's shift s0 only: a candidate that fails there fails at every higher shift, and
+/// one that passes is tested at a higher current shift by the N x N LDL^T. The chosen set is certified afterwards.
+struct Decider::Impl::SchurTests {
+  Impl& d;
+  double s0 = 0.0;
+  static constexpr bool needs_certificate = true;
+  bool usable() const noexcept { return d.shift_ < d.model_->decision().pinning_gain; }
+  bool begin_cardinality() noexcept { return d.load_inverse(d.shift_); }
+  bool feasible(std::uint32_t ranks) noexcept {
+    const int mu = d.unpinned_of_ranks(ranks, d.list_u_.data());
+    if (d.factor_unpinned(d.list_u_.data(), mu) != mu) return false;
+    d.rank_mask(ranks, d.trial_.data());
+    return true;
+  }
+  bool begin_rate(double s) noexcept {
+    s0 = s;
+    return s < d.model_->decision().pinning_gain && d.load_inverse(s);
+  }
+  bool passes(std::uint32_t ranks, double s) noexcept {
+    const int mu = d.unpinned_of_ranks(ranks, d.list_u_.data());
+    if (d.factor_unpinned(d.list_u_.data(), mu) != mu) return false;
+    d.rank_mask(ranks, d.trial_.data());
+    return !(s > s0) || d.positive_definite_at(d.trial_.data(), s);
+  }
+};
+
+/// Certified decoding from out.mask = the thresholded set: the add and drop passes (N x N LDL^T tests), then the
+/// score-guided searches with `tests` as the feasibility oracle:
+///  - cardinality search: one pin fewer than the add/drop result, then fewer still while a set is found (never
+///    below the proven lower bound, so a set of that size ends it: it is optimal); at each cardinality the subsets
+///    of the top-ranked agents by rank sum, at most search_budget tests in all;
+///  - rate search at the settled cardinality: up to rate_candidates other sets, a candidate winning when
+///    L + C Psi - lambda_best I is positive definite (lambda_best + 1e-12 relative), then a drop pass.
+/// False when the oracle cannot be used or (Tests::needs_certificate) the chosen set fails the N x N certificate:
+/// the caller then reruns with FullTests. Also true, with out.certified false, when even all agents miss rho*.
+template <class Tests>
+bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
+  if (!tests.usable()) return false;
+  std::uint8_t* mask = out.mask.data();
+  int count = 0;
+  if (!add_drop(out, count)) return !Tests::needs_certificate;  // all agents miss rho*: never certified
+  bool searched = false;  // a set chosen by the oracle
+  if (options_.search_budget > 0 || options_.rate_candidates > 0) {
+    for (int q = 0; q < n_comp_; ++q) comp_ranks_[q] = 0;
+    for (int r = 0; r < search_ranks_; ++r) comp_ranks_[comp_[order_[r]]] |= 1u << r;
+    const auto hits = [this](std::uint32_t ranks) {  // a pin in every component
+      for (int q = 0; q < n_comp_; ++q)
+        if ((ranks & comp_ranks_[q]) == 0) return false;
+      return true;
+    };
+    long long budget = options_.search_budget;
+    if (budget > 0 && count > component_bound()) {
+      if (!tests.begin_cardinality()) return false;
+      const int lower = std::max(component_bound(), eigenvalues_below(lap_.data(), n_, shift_, chol_.data()));
+      for (int cc = std::min(count - 1, search_ranks_); cc >= lower && budget > 0; --cc) {
+        bool found = false;
+        for (const std::uint32_t ranks : subsets_[cc]) {
+          if (budget <= 0) break;
+          if (!hits(ranks)) continue;
+          --budget;
+          if (tests.feasible(ranks)) {
+            found = true;
+            break;
+          }
+        }
+        if (!found) break;
+        for (int i = 0; i < n_; ++i) mask[i] = trial_[i];
+        count = cc;
+        out.repaired = true;
+        searched = true;
+      }
+    }
+    if (options_.rate_candidates > 0 && count < n_) {
+      lambda_ = lambda_min_from(mask, shift_, false);
+      have_lambda_ = true;
+      lambda_certified_ = false;
+      for (int i = 0; i < n_; ++i) best_[i] = mask[i];
+      bool changed = false;
+      if (count <= search_ranks_) {
+        std::uint32_t own = 0;  // the incumbent's ranks; `outside`: it pins an agent of rank >= search_ranks_
+        bool outside = false;
+        for (int r = 0; r < n_; ++r)
+          if (mask[order_[r]]) {
+            if (r < search_ranks_) own |= 1u << r;
+            else outside = true;
+          }
+        if (!tests.begin_rate(lambda_ + 1e-12 * std::max(1.0, lambda_))) return false;
+        int tested = 0;
+        for (const std::uint32_t ranks : subsets_[count]) {
+          if (tested >= options_.rate_candidates) break;
+          if ((ranks == own && !outside) || !hits(ranks)) continue;
+          ++tested;
+          const double s = lambda_ + 1e-12 * std::max(1.0, lambda_);
+          if (!tests.passes(ranks, s)) continue;
+          const double lam = lambda_min_from(trial_.data(), s, false);
+          if (lam > lambda_) {
+            lambda_ = lam;
+            for (int i = 0; i < n_; ++i) best_[i] = trial_[i];
+            changed = true;
+          }
+        }
+      }
+      if (changed) {
+        for (int i = 0; i < n_; ++i) mask[i] = best_[i];
+        out.repaired = true;
+        searched = true;
+        if (drop_pass(mask, count)) have_lambda_ = false;  // a smaller set: lambda recomputed in finish()
+      }
+    }
+  }
+  // The certificate of a set the oracle chose: the N x N LDL^T test of L + C Psi - mu* I (the add/drop set has had
+  // it). When the rate search left an uncertified lambda_min of this set, its bracket test (finish()) is done here
+  // instead: L + C Psi - (lambda - tol) I positive definite with lambda - tol >= mu* is the certificate as well.
+  if (Tests::needs_certificate && searched) {
+    if (options_.compute_rate && have_lambda_ && !lambda_certified_ && certify_lambda(mask)) {
+      out.feasible = true;
+    } else {
+      out.feasible = feasible(mask);
+      if (!out.feasible) return false;
+    }
+  }
+  out.certified = true;
+  return true;
+}
+
+void Decider::Impl::decode(const float* scores, Decision& out) {
   for (int i = 0; i < n_; ++i) out.scores[i] = scores[i];
   // Agents by descending score (ties: lower id first); insertion sort, N is small.
   for (int i = 0; i < n_; ++i) {
@@ -304,7 +527,8 @@ void Decider::decode(const float* scores, Decision& out) {
   have_lambda_ = false;
   if (options_.decoding != Decoding::raw) find_components();  // component_bound() for the add and drop passes
   if (options_.decoding == Decoding::certified && options_.schur_tests) {
-    if (decode_fast(out)) return;
+    SchurTests tests{*this};
+    if (decode_certified(out, tests)) return;
     // The fast tests could not be used or their result failed the final certificate: the reference decoder.
     for (int i = 0; i < n_; ++i) mask[i] = scores[i] >= threshold_ ? 1 : 0;
     out.repaired = false;
@@ -318,14 +542,15 @@ void Decider::decode(const float* scores, Decision& out) {
     decode_exact(out);
     return;
   }
-  decode_reference(out);
+  FullTests tests{*this};
+  decode_certified(out, tests);
 }
 
 /// The add and drop passes of certified decoding, every verdict an N x N LDL^T test: pins the unpinned agents in
 /// score order until rho* holds, then drop_pass(). Sets of fewer pins than component_bound() fail without a test
 /// (the bound is proven), so the add pass pins up to it untested. Starts from out.mask (the thresholded set) and
 /// sets out.feasible; `count` returns the number of pins. False when even all agents miss rho*.
-bool Decider::add_drop(Decision& out, int& count) noexcept {
+bool Decider::Impl::add_drop(Decision& out, int& count) noexcept {
   std::uint8_t* mask = out.mask.data();
   count = 0;
   for (int i = 0; i < n_; ++i) count += mask[i];
@@ -343,77 +568,7 @@ bool Decider::add_drop(Decision& out, int& count) noexcept {
   return true;
 }
 
-/// Certified decoding with every verdict an N x N LDL^T test (feasible()): the definition decode_fast() follows,
-/// used when decode_fast() cannot finish. Expects out.mask = the thresholded set.
-void Decider::decode_reference(Decision& out) {
-  std::uint8_t* mask = out.mask.data();
-  int count = 0;
-  if (!add_drop(out, count)) return;  // even all agents miss rho*: reported as infeasible, never as certified
-  if (options_.search_budget <= 0 && options_.rate_candidates <= 0) {
-    out.certified = true;
-    return;
-  }
-  // Cardinality search: one pin fewer than the add/drop result, then fewer still while a set is found (never below
-  // the proven lower bound, so a set of that size ends it: it is optimal); at each cardinality the subsets of the
-  // top-ranked agents by rank sum.
-  long long budget = options_.search_budget;
-  if (budget > 0 && count > component_bound()) {
-    const int lower = std::max(component_bound(), eigenvalues_below(lap_.data(), n_, shift_, chol_.data()));
-    for (int c = std::min(count - 1, search_ranks_); c >= lower && budget > 0; --c) {
-      bool found = false;
-      for (const std::uint32_t ranks : subsets_[c]) {
-        if (budget <= 0) break;
-        rank_mask(ranks, trial_.data());
-        if (!hits_every_component(trial_.data())) continue;
-        --budget;
-        if (feasible(trial_.data())) {
-          found = true;
-          break;
-        }
-      }
-      if (!found) break;
-      for (int i = 0; i < n_; ++i) mask[i] = trial_[i];
-      count = c;
-      out.repaired = true;
-    }
-  }
-  // Rate search at the settled cardinality: a candidate wins when L + C Psi - lambda_best I is positive definite.
-  if (options_.rate_candidates > 0 && count < n_) {
-    lambda_ = lambda_min_from(mask, shift_, false);
-    have_lambda_ = true;
-    lambda_certified_ = false;
-    for (int i = 0; i < n_; ++i) best_[i] = mask[i];
-    bool changed = false;
-    if (count <= search_ranks_) {
-      int tested = 0;
-      for (const std::uint32_t ranks : subsets_[count]) {
-        if (tested >= options_.rate_candidates) break;
-        rank_mask(ranks, trial_.data());
-        bool same = true;
-        for (int i = 0; i < n_ && same; ++i) same = trial_[i] == mask[i];
-        if (same || !hits_every_component(trial_.data())) continue;
-        ++tested;
-        const double s = lambda_ + 1e-12 * std::max(1.0, lambda_);
-        if (positive_definite_at(trial_.data(), s)) {
-          const double lam = lambda_min_from(trial_.data(), s, false);
-          if (lam > lambda_) {
-            lambda_ = lam;
-            for (int i = 0; i < n_; ++i) best_[i] = trial_[i];
-            changed = true;
-          }
-        }
-      }
-    }
-    if (changed) {
-      for (int i = 0; i < n_; ++i) mask[i] = best_[i];
-      out.repaired = true;
-      if (drop_pass(mask, count)) have_lambda_ = false;  // a smaller set: lambda recomputed in finish()
-    }
-  }
-  out.certified = true;
-}
-
-bool Decider::load_inverse(double shift) noexcept {
+bool Decider::Impl::load_inverse(double shift) noexcept {
   fac_len_ = 0;
   fac_fail_ = false;
   inv_shift_ = shift;
@@ -428,7 +583,7 @@ bool Decider::load_inverse(double shift) noexcept {
   return dk::inverse_ldlt<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
 }
 
-int Decider::factor_unpinned(const int* d, int m) noexcept {
+int Decider::Impl::factor_unpinned(const int* d, int m) noexcept {
   // G = I - C B_UU, U = d[0..m): left-looking LDL^T, row k from rows < k (w_kj = L_kj D_j). The rows of the
   // previous call's leading agents that agree with d are kept.
   const int n = n_;
@@ -468,7 +623,7 @@ int Decider::factor_unpinned(const int* d, int m) noexcept {
   return m;
 }
 
-int Decider::unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept {
+int Decider::Impl::unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept {
   // Lowest score first: the agents that stay unpinned across the candidates lead, so their LDL^T rows are shared.
   int m = 0;
   for (int r = n_ - 1; r >= 0; --r)
@@ -476,113 +631,7 @@ int Decider::unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept {
   return m;
 }
 
-/// Certified decoding (the same steps and candidates as decode_reference()): the add and drop passes by N x N
-/// LDL^T tests, the cardinality and rate searches (dozens of tests) by the Schur-complement tests of
-/// factor_unpinned(); a set a Schur test chose is then certified by the N x N LDL^T test. False when the fast
-/// tests cannot be used (C <= the shift) or that certificate fails: the caller then runs decode_reference().
-bool Decider::decode_fast(Decision& out) {
-  const int n = n_;
-  const double c = model_->decision().pinning_gain;
-  if (!(shift_ < c)) return false;
-  std::uint8_t* mask = out.mask.data();
-  // Add and drop passes: a handful of tests, the N x N LDL^T each (cheaper than computing B for them).
-  int count = 0;
-  if (!add_drop(out, count)) return false;
-  bool schur_used = false;  // a set chosen by a Schur test: certified by the N x N test at the end
-  if (options_.search_budget > 0 || options_.rate_candidates > 0) {
-    for (int q = 0; q < n_comp_; ++q) comp_ranks_[q] = 0;
-    for (int r = 0; r < search_ranks_; ++r) comp_ranks_[comp_[order_[r]]] |= 1u << r;
-    const auto hits = [this](std::uint32_t ranks) {
-      for (int q = 0; q < n_comp_; ++q)
-        if ((ranks & comp_ranks_[q]) == 0) return false;
-      return true;
-    };
-    long long budget = options_.search_budget;
-    if (budget > 0 && count > component_bound()) {
-      if (!load_inverse(shift_)) return false;
-      const int lower = std::max(component_bound(), eigenvalues_below(lap_.data(), n, shift_, chol_.data()));
-      for (int cc = std::min(count - 1, search_ranks_); cc >= lower && budget > 0; --cc) {
-        bool found = false;
-        std::uint32_t hit = 0;
-        for (const std::uint32_t ranks : subsets_[cc]) {
-          if (budget <= 0) break;
-          if (!hits(ranks)) continue;
-          --budget;
-          const int mu = unpinned_of_ranks(ranks, list_u_.data());
-          if (factor_unpinned(list_u_.data(), mu) == mu) {
-            found = true;
-            hit = ranks;
-            break;
-          }
-        }
-        if (!found) break;
-        rank_mask(hit, mask);
-        count = cc;
-        out.repaired = true;
-        schur_used = true;
-      }
-    }
-    if (options_.rate_candidates > 0 && count < n) {
-      lambda_ = lambda_min_from(mask, shift_, false);
-      have_lambda_ = true;
-      lambda_certified_ = false;
-      for (int i = 0; i < n; ++i) best_[i] = mask[i];
-      bool changed = false;
-      if (count <= search_ranks_) {
-        std::uint32_t own = 0;
-        bool outside = false;
-        for (int r = 0; r < n; ++r)
-          if (mask[order_[r]]) {
-            if (r < search_ranks_) own |= 1u << r;
-            else outside = true;
-          }
-        // B at the incumbent's shift s0 only: a candidate that fails there fails at every later (higher) shift;
-        // once a candidate has won, one that passes at s0 is tested at the current shift by the N x N LDL^T.
-        const double s0 = lambda_ + 1e-12 * std::max(1.0, lambda_);
-        double s = s0;
-        if (!(s0 < c) || !load_inverse(s0)) return false;
-        int tested = 0;
-        for (const std::uint32_t ranks : subsets_[count]) {
-          if (tested >= options_.rate_candidates) break;
-          if ((ranks == own && !outside) || !hits(ranks)) continue;
-          ++tested;
-          const int mu = unpinned_of_ranks(ranks, list_u_.data());
-          if (factor_unpinned(list_u_.data(), mu) != mu) continue;
-          rank_mask(ranks, trial_.data());
-          if (s > s0 && !positive_definite_at(trial_.data(), s)) continue;
-          const double lam = lambda_min_from(trial_.data(), s, false);
-          if (lam > lambda_) {
-            lambda_ = lam;
-            for (int i = 0; i < n; ++i) best_[i] = trial_[i];
-            changed = true;
-            s = lambda_ + 1e-12 * std::max(1.0, lambda_);
-          }
-        }
-      }
-      if (changed) {
-        for (int i = 0; i < n; ++i) mask[i] = best_[i];
-        out.repaired = true;
-        schur_used = true;
-        if (drop_pass(mask, count)) have_lambda_ = false;  // a smaller set: lambda recomputed in finish()
-      }
-    }
-  }
-  // The certificate of the returned set: the N x N LDL^T test of L + C Psi - mu* I (the add/drop set has had it).
-  // When the rate search left an uncertified lambda_min of this set, its bracket test (finish()) is done here
-  // instead: L + C Psi - (lambda - tol) I positive definite with lambda - tol >= mu* is the certificate as well.
-  if (schur_used) {
-    if (options_.compute_rate && have_lambda_ && !lambda_certified_ && certify_lambda(mask)) {
-      out.feasible = true;
-    } else {
-      out.feasible = feasible(mask);
-      if (!out.feasible) return false;
-    }
-  }
-  out.certified = true;
-  return true;
-}
-
-void Decider::decode_exact(Decision& out) {
+void Decider::Impl::decode_exact(Decision& out) {
   std::uint8_t* mask = out.mask.data();
   // Incumbent: the add/drop set (a feasible one bounds k* from above; the solver re-checks it, never trusts it).
   int count = 0;
@@ -609,7 +658,7 @@ void Decider::decode_exact(Decision& out) {
   lambda_certified_ = true;
 }
 
-bool Decider::certify_lambda(const std::uint8_t* mask) noexcept {
+bool Decider::Impl::certify_lambda(const std::uint8_t* mask) noexcept {
   // lambda_ is a Rayleigh quotient of this set (>= its lambda_min): the bracket test proves lambda_min in
   // (lambda_ - tol, lambda_]; a pass at a shift >= mu* also proves feasibility.
   const double tol = 1e-11 * std::max(1.0, std::abs(lambda_));
@@ -617,7 +666,7 @@ bool Decider::certify_lambda(const std::uint8_t* mask) noexcept {
   return lambda_certified_;
 }
 
-void Decider::finish(Decision& out) {
+void Decider::Impl::finish(Decision& out) {
   out.pinning.clear();
   for (int i = 0; i < n_; ++i)
     if (out.mask[i]) out.pinning.push_back(i);
@@ -632,7 +681,7 @@ void Decider::finish(Decision& out) {
   out.rate = model_->decision().control_gain * lam;
 }
 
-void Decider::decide(const pinning::Graph& g, Decision& out) {
+void Decider::Impl::decide(const pinning::Graph& g, Decision& out) {
   const auto t0 = Clock::now();
   if (g.n_agents() != n_)
     throw InputError("the graph has N = " + std::to_string(g.n_agents()) + " agents, the model" +
@@ -647,12 +696,12 @@ void Decider::decide(const pinning::Graph& g, Decision& out) {
   out.elapsed_s = seconds_since(t0);
 }
 
-const Decision& Decider::decide(const pinning::Graph& g) {
+const Decision& Decider::Impl::decide(const pinning::Graph& g) {
   decide(g, decision_);
   return decision_;
 }
 
-const Decision& Decider::decide(std::span<const float> v) {
+const Decision& Decider::Impl::decide(std::span<const float> v) {
   const auto t0 = Clock::now();
   if (v.size() != static_cast<std::size_t>(d_))
     throw InputError("the Laplacian vector has " + std::to_string(v.size()) + " values, the model" +
@@ -667,7 +716,7 @@ const Decision& Decider::decide(std::span<const float> v) {
   return decision_;
 }
 
-const Decision& Decider::decide(std::span<const double> v) {
+const Decision& Decider::Impl::decide(std::span<const double> v) {
   if (v.size() != static_cast<std::size_t>(d_))
     throw InputError("the Laplacian vector has " + std::to_string(v.size()) + " values, the model expects " +
                      std::to_string(d_) + " (N(N+1)/2 for N = " + std::to_string(n_) + ")");
@@ -680,7 +729,7 @@ const Decision& Decider::decide(std::span<const double> v) {
   return decide(std::span<const float>(input_.data(), input_.size()));
 }
 
-void Decider::decide_batch(const float* vectors, std::size_t count, std::span<Decision> out) {
+void Decider::Impl::decide_batch(const float* vectors, std::size_t count, std::span<Decision> out) {
   if (out.size() < count)
     throw std::invalid_argument("decide_batch: " + std::to_string(out.size()) + " decisions for " +
                                 std::to_string(count) + " inputs");
@@ -703,7 +752,7 @@ void Decider::decide_batch(const float* vectors, std::size_t count, std::span<De
   }
 }
 
-void Decider::decide_batch(std::span<const pinning::Graph> graphs, std::span<Decision> out) {
+void Decider::Impl::decide_batch(std::span<const pinning::Graph> graphs, std::span<Decision> out) {
   if (out.size() < graphs.size())
     throw std::invalid_argument("decide_batch: " + std::to_string(out.size()) + " decisions for " +
                                 std::to_string(graphs.size()) + " graphs");
@@ -718,6 +767,30 @@ void Decider::decide_batch(std::span<const pinning::Graph> graphs, std::span<Dec
     }
     decide_batch(batch_in_.data(), m, out.subspan(start, m));
   }
+}
+
+Decider::Decider(const Model& model, const DecideOptions& options, std::size_t max_batch)
+    : impl_(std::make_unique<Impl>(model, options, max_batch)) {}
+Decider::Decider(const Decider& other) : impl_(std::make_unique<Impl>(*other.impl_)) {}
+Decider& Decider::operator=(const Decider& other) {
+  if (this != &other) impl_ = std::make_unique<Impl>(*other.impl_);
+  return *this;
+}
+Decider::Decider(Decider&&) noexcept = default;
+Decider& Decider::operator=(Decider&&) noexcept = default;
+Decider::~Decider() = default;
+
+const Model& Decider::model() const noexcept { return impl_->model(); }
+const DecideOptions& Decider::options() const noexcept { return impl_->options(); }
+void Decider::decide(const pinning::Graph& g, Decision& out) { impl_->decide(g, out); }
+const Decision& Decider::decide(const pinning::Graph& g) { return impl_->decide(g); }
+const Decision& Decider::decide(std::span<const double> v) { return impl_->decide(v); }
+const Decision& Decider::decide(std::span<const float> v) { return impl_->decide(v); }
+void Decider::decide_batch(const float* v, std::size_t count, std::span<Decision> out) {
+  impl_->decide_batch(v, count, out);
+}
+void Decider::decide_batch(std::span<const pinning::Graph> graphs, std::span<Decision> out) {
+  impl_->decide_batch(graphs, out);
 }
 
 Decision decide(const Model& model, const pinning::Graph& g, const DecideOptions& options) {

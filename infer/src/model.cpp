@@ -21,6 +21,9 @@
 namespace pdma::infer {
 namespace {
 
+// The model as a format-v1 document without "sha256" (what the hash covers); defined with model_to_json.
+nlohmann::json document_without_hash(const Model& m);
+
 using RowMatrixMap = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
 
 inline float sigmoid(float z) noexcept {
@@ -135,6 +138,7 @@ Model::Model(int n_agents, std::vector<float> mean, std::vector<float> std, std:
       bad(name + ".output has " + std::to_string(test_vectors_[t].output.size()) + " values, expected " +
           std::to_string(n_));
   }
+  hash_ = model_hash(document_without_hash(*this));
 }
 
 std::size_t Model::parameter_count() const noexcept {
@@ -506,6 +510,14 @@ Model load_model(const std::filesystem::path& path, const LoadOptions& options) 
 // Writing
 
 nlohmann::json model_to_json(const Model& m) {
+  nlohmann::json doc = document_without_hash(m);
+  doc["sha256"] = m.hash();
+  return doc;
+}
+
+namespace {
+
+nlohmann::json document_without_hash(const Model& m) {
   auto floats = [](const std::vector<float>& v) {
     nlohmann::json a = nlohmann::json::array();
     for (float x : v) a.push_back(short_float(x));
@@ -538,9 +550,10 @@ nlohmann::json model_to_json(const Model& m) {
   nlohmann::json tests = nlohmann::json::array();
   for (const auto& tv : m.test_vectors()) tests.push_back({{"input", floats(tv.input)}, {"output", floats(tv.output)}});
   doc["test_vectors"] = std::move(tests);
-  doc["sha256"] = model_hash(doc);
   return doc;
 }
+
+}  // namespace
 
 void save_model(const Model& model, const std::filesystem::path& path) {
   const nlohmann::json doc = model_to_json(model);

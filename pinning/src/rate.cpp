@@ -62,8 +62,20 @@ RateEvaluator::RateEvaluator(int n_agents, const RateParams& params)
                                 std::to_string(Graph::kMaxAgents));
   RateParams checked(params.control_gain, params.pinning_gain, params.rho_star);  // validates
   (void)checked;
-  impl_ = std::make_shared<Impl>(n_agents);
+  impl_ = std::make_unique<Impl>(n_agents);
 }
+
+RateEvaluator::RateEvaluator(const RateEvaluator& o)
+    : n_(o.n_), params_(o.params_), laplacian_(o.laplacian_), work_(o.work_), impl_(std::make_unique<Impl>(o.n_)) {}
+
+RateEvaluator& RateEvaluator::operator=(const RateEvaluator& o) {
+  if (this != &o) *this = RateEvaluator(o);
+  return *this;
+}
+
+RateEvaluator::RateEvaluator(RateEvaluator&&) noexcept = default;
+RateEvaluator& RateEvaluator::operator=(RateEvaluator&&) noexcept = default;
+RateEvaluator::~RateEvaluator() = default;
 
 void RateEvaluator::set_laplacian(const Eigen::Ref<const Eigen::MatrixXd>& laplacian) {
   if (laplacian.rows() != n_ || laplacian.cols() != n_)

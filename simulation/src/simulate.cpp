@@ -184,7 +184,7 @@ SimulateReport simulate(const SimulateOptions& opt) {
                        num(params.control_gain) + " (case C_omega), C = " + num(params.pinning_gain) +
                        " (case Cg_omega), rho* = " + num(params.rho_star) + " (scenario policy.rho_star)");
     model_note = (model->source().empty() ? std::string("(in memory)") : model->source()) +
-                 " sha256:" + infer::model_hash(infer::model_to_json(*model));
+                 " sha256:" + model->hash();
   }
 
   // ---- operating point and initial state ------------------------------------------------------------------------

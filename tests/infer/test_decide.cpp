@@ -335,6 +335,35 @@ TEST(Decider, OneDeciderPerThreadOnASharedConstModel) {
   for (int m : mismatches) EXPECT_EQ(m, 0);
 }
 
+TEST(Decider, CopiesOwnTheirWorkspaceAndDecideOnThreadsOfTheirOwn) {
+  const Model model = test::random_model(10, {24}, 5);
+  const auto graphs = graph_zoo(10, 1500, 29);
+  std::vector<Decision> expect;
+  {
+    Decider d(model);
+    for (const auto& g : graphs) expect.push_back(d.decide(g));
+  }
+  const Decider original(model);
+  std::vector<Decider> copies(4, original);  // copy construction
+  const Model other_model = test::random_model(10, {8}, 6);
+  Decider assigned(other_model);
+  assigned = original;  // copy assignment replaces the model too
+  copies.push_back(std::move(assigned));
+  std::vector<int> mismatches(copies.size(), 0);
+  std::vector<std::thread> pool;
+  for (std::size_t t = 0; t < copies.size(); ++t)
+    pool.emplace_back([&, t] {
+      for (std::size_t k = t; k < graphs.size(); k += 2) {
+        const Decision& d = copies[t].decide(graphs[k]);
+        if (d.pinning != expect[k].pinning || !(d.rate == expect[k].rate) || d.certified != expect[k].certified)
+          ++mismatches[t];
+      }
+    });
+  for (auto& th : pool) th.join();
+  for (int m : mismatches) EXPECT_EQ(m, 0);
+  EXPECT_EQ(&copies.back().model(), &model);
+}
+
 TEST(Decider, BadOptionsThrow) {
   const Model model = test::random_model(10, {8}, 1);
   DecideOptions o;

@@ -104,6 +104,11 @@ TEST(ModelFile, SaveLoadRoundTripIsIdentical) {
   const Model back = load_model(p);
   const auto a = model_to_json(m), b = model_to_json(back);
   EXPECT_EQ(a.dump(), b.dump());
+  // hash() is the file's "sha256", and the hash of the document without it.
+  EXPECT_EQ(m.hash(), a.at("sha256").get<std::string>());
+  EXPECT_EQ(back.hash(), m.hash());
+  EXPECT_EQ(m.hash(), model_hash(a));
+  EXPECT_EQ(m.hash().size(), 64u);
   std::vector<float> in(m.input_size()), o1(10), o2(10), s1(m.scratch_size()), s2(back.scratch_size());
   pdma::pinning::Rng rng(3);
   for (int t = 0; t < 50; ++t) {

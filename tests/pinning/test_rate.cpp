@@ -104,6 +104,24 @@ TEST(Rate, EvaluatorAgreesWithEigenSolver) {
   EXPECT_THROW(RateEvaluator(0, {}), std::invalid_argument);
 }
 
+TEST(Rate, EvaluatorCopiesAreIndependent) {
+  Rng rng(77);
+  const Graph g = erdos_renyi(12, 0.4, rng), h = erdos_renyi(12, 0.2, rng);
+  RateEvaluator a(12, {});
+  a.set_graph(g);
+  RateEvaluator b = a;  // same Laplacian, workspaces of its own
+  b.set_graph(h);       // does not touch a's Laplacian
+  std::vector<std::uint8_t> pinned(12, 0);
+  for (int i = 0; i < 12; i += 3) pinned[i] = 1;
+  PinSet pins{0, 3, 6, 9};
+  EXPECT_NEAR(a.lambda_min(pinned.data()), lambda_min(g, pins, 1.0), 1e-12);
+  EXPECT_NEAR(b.lambda_min(pinned.data()), lambda_min(h, pins, 1.0), 1e-12);
+  RateEvaluator c(3, {});
+  c = a;
+  EXPECT_EQ(c.n_agents(), 12);
+  EXPECT_EQ(c.lambda_min(pinned.data()), a.lambda_min(pinned.data()));
+}
+
 TEST(Rate, MonotoneInThePinningSet) {
   // Adding a pin adds the PSD term C e_i e_i^T: lambda_min never falls (Weyl).
   for (std::uint64_t s = 0; s < 100; ++s) {

@@ -1,21 +1,20 @@
 // Pinning decisions from a Model: the forward pass, then certified (default) or raw decoding.
 //
 // Threading: a Model is immutable and shared freely; a Decider holds the per-call workspace (forward-pass scratch,
-// the N x N Laplacian, a pinning::RateEvaluator and the Decision it returns) and is used by one thread at a time.
-// Make one Decider per thread (they are cheap: a few KiB) — construction allocates, decide() never does.
+// the N x N Laplacian, the LDL^T and eigen-solver storage and the Decision it returns, behind a pointer) and is used
+// by one thread at a time. Make one Decider per thread, or copy one (a copy owns a workspace of its own; they are
+// cheap: a few KiB) — construction and copying allocate, decide() never does.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "pdma/infer/model.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/rate.hpp"
-#include "pdma/pinning/solver.hpp"
 
 namespace pdma::infer {
 
@@ -74,9 +73,17 @@ class Decider {
  public:
   /// `model` must outlive the Decider. Allocates every buffer a decision needs (batches up to `max_batch`).
   explicit Decider(const Model& model, const DecideOptions& options = {}, std::size_t max_batch = 256);
+  /// A copy owns a workspace of its own (same model, options and batch size): copies decide on different threads.
+  Decider(const Decider& other);
+  Decider& operator=(const Decider& other);
+  Decider(Decider&&) noexcept;
+  Decider& operator=(Decider&&) noexcept;
+  ~Decider();
 
-  const Model& model() const noexcept { return *model_; }
-  const DecideOptions& options() const noexcept { return options_; }
+  /// The model decisions are made with.
+  const Model& model() const noexcept;
+  /// The validated settings.
+  const DecideOptions& options() const noexcept;
 
   /// Decides for a graph; the reference stays valid until the next call. Throws pdma::InputError when the graph's
   /// N differs from the model's. No heap allocation (Decoding::guided_exact: one, see there).
@@ -94,76 +101,8 @@ class Decider {
   void decide_batch(std::span<const pinning::Graph> graphs, std::span<Decision> out);
 
  private:
-  void check_vector(const float* v) const;
-  void load_laplacian(const float* v);
-  void decode(const float* scores, Decision& out);
-  void decode_reference(Decision& out);
-  bool add_drop(Decision& out, int& count) noexcept;
-  bool decode_fast(Decision& out);
-  bool load_inverse(double shift) noexcept;
-  int factor_unpinned(const int* d, int m) noexcept;
-  int unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept;
-  bool certify_lambda(const std::uint8_t* mask) noexcept;
-  void finish(Decision& out);
-  void decode_exact(Decision& out);
-  void size_decision(Decision& d) const;
-  bool feasible(const std::uint8_t* mask) noexcept;
-  bool positive_definite_at(const std::uint8_t* mask, double shift) noexcept;
-  double lambda_min(const std::uint8_t* mask);
-  double lambda_min_from(const std::uint8_t* mask, double lower, bool certify);
-  bool drop_pass(std::uint8_t* mask, int& count) noexcept;
-  void rank_mask(std::uint32_t ranks, std::uint8_t* mask) const noexcept;
-  bool hits_every_component(const std::uint8_t* mask) noexcept;
-  void find_components() noexcept;
-  void count_component_bound() noexcept;
-  /// Lower bound on the size of every feasible set of the current graph (find_components() computes it).
-  int component_bound() const noexcept { return comp_bound_; }
-
-  const Model* model_;
-  DecideOptions options_;
-  float threshold_;
-  int n_;
-  int d_;
-  std::size_t max_batch_;
-  std::vector<float> input_, scratch_, batch_in_, batch_out_, batch_scratch_;
-  std::vector<double> lap_, chol_;   // the Laplacian (row-major) and the LDL^T workspace
-  double shift_ = 0.0;
-  Eigen::MatrixXd laplacian_;
-  pinning::RateEvaluator evaluator_; // lambda_min by a full eigen-solve: the fallback of lambda_min_from()
-  bool evaluator_loaded_ = false;
-  std::vector<int> order_;           // agents by descending score
-  std::vector<std::uint8_t> trial_;
-  std::vector<int> combo_;
-  std::vector<std::uint8_t> best_;
-  double lambda_ = 0.0;   // lambda_min of the decided set when the rate search computed it
-  bool have_lambda_ = false;
-  bool lambda_certified_ = false;  // lambda_ carries the bracket certificate (else finish() tests it)
-  // Inverse iteration (lambda_min_from): the matrix L + C Psi, two LDL^T factors, two vectors.
-  std::vector<double> amat_, fac_a_, fac_b_, vec_u_, vec_w_;
-  // Subsets of the top `search_ranks_` ranks as bit masks of ranks, per cardinality, by rank sum (then
-  // lexicographic): subsets_[c] for c = 0..search_ranks_. Built in the constructor.
-  int search_ranks_ = 0;
-  std::vector<std::vector<std::uint32_t>> subsets_;
-  // Connected components of the current graph (labels, and the agents of each) for pruning the searches.
-  std::vector<int> comp_, comp_stack_, comp_first_, comp_next_;
-  int n_comp_ = 0;
-  // Decoding::guided_exact: the solver and its warm start (vectors reserved at construction).
-  pinning::ExactSolver exact_;
-  pinning::ExactHint hint_;
-  pinning::Graph graph_, empty_graph_;  // the current graph, rebuilt from the Laplacian (storage reused)
-  int comp_bound_ = 1;
-  // Fast feasibility tests (decode_fast): B = (L + (C - s) I)^{-1} at the shift `inv_shift_`; a set S is
-  // feasible at s iff I - C B_UU is positive definite, U the unpinned agents (Haynsworth inertia additivity), a
-  // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
-  // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
-  // pivots' inverses in `spiv_`).
-  std::vector<double> lapc_, binv_, xinv_, sfac_, swk_, spiv_;
-  std::vector<int> fac_u_, list_u_;
-  int fac_len_ = 0;
-  bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
-  double inv_shift_ = 0.0;
-  std::vector<std::uint32_t> comp_ranks_;  // per component: the ranks of its agents, as a bit mask
-  Decision decision_;
+  class Impl;  // the workspace and the decoding steps (src/decide.cpp)
+  std::unique_ptr<Impl> impl_;
 };
 
 /// One-off convenience (allocates a Decider): decide for g with `options`.

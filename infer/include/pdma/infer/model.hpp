@@ -81,6 +81,9 @@ class Model {
   void set_source(std::string source) { source_ = std::move(source); }
   /// Number of trainable parameters.
   std::size_t parameter_count() const noexcept;
+  /// SHA-256 (hex) of the model's document without "sha256" (model_hash(model_to_json(*this))), computed once at
+  /// construction: the "sha256" that save_model() writes.
+  const std::string& hash() const noexcept { return hash_; }
 
   /// Floats of scratch forward() needs.
   std::size_t scratch_size() const noexcept { return static_cast<std::size_t>(2 * max_padded_ + 2 * max_in_); }
@@ -133,6 +136,7 @@ class Model {
   nlohmann::json training_;
   std::vector<TestVector> test_vectors_;
   std::string source_;
+  std::string hash_;
 };
 
 /// What load_model() verifies beyond the schema (shapes and finiteness are always checked).

@@ -35,10 +35,16 @@ double lambda_min(const Graph& g, const PinSet& pins, double pinning_gain);
 double convergence_rate(const Graph& g, const PinSet& pins, const RateParams& params);
 
 /// Allocation-free feasibility and rate checks on one N, for hot loops (solvers, certified inference).
-/// Not thread-safe: one per thread.
+/// Not thread-safe: one per thread (a copy owns workspaces of its own).
 class RateEvaluator {
  public:
   RateEvaluator(int n_agents, const RateParams& params);
+  /// Copies the Laplacian; the copy allocates its own workspaces.
+  RateEvaluator(const RateEvaluator& other);
+  RateEvaluator& operator=(const RateEvaluator& other);
+  RateEvaluator(RateEvaluator&&) noexcept;
+  RateEvaluator& operator=(RateEvaluator&&) noexcept;
+  ~RateEvaluator();
   int n_agents() const noexcept { return n_; }
   const RateParams& params() const noexcept { return params_; }
   /// Loads a Laplacian (N x N) to test pinning sets against.
@@ -58,7 +64,7 @@ class RateEvaluator {
   Eigen::MatrixXd laplacian_;
   Eigen::MatrixXd work_;
   struct Impl;
-  std::shared_ptr<Impl> impl_;  // eigen-solver and Cholesky workspaces
+  std::unique_ptr<Impl> impl_;  // eigen-solver and LDL^T workspaces
 };
 
 }  // namespace pdma::pinning
