@@ -35,16 +35,22 @@ double lambda_min(const Graph& g, const PinSet& pins, double pinning_gain);
 double convergence_rate(const Graph& g, const PinSet& pins, const RateParams& params);
 
 /// Allocation-free feasibility and rate checks on one N, for hot loops (solvers, certified inference).
-/// Not thread-safe: one per thread.
+/// Not thread-safe: one per thread (a copy owns workspaces of its own).
 class RateEvaluator {
  public:
   RateEvaluator(int n_agents, const RateParams& params);
+  /// Copies the Laplacian; the copy allocates its own workspaces.
+  RateEvaluator(const RateEvaluator& other);
+  RateEvaluator& operator=(const RateEvaluator& other);
+  RateEvaluator(RateEvaluator&&) noexcept;
+  RateEvaluator& operator=(RateEvaluator&&) noexcept;
+  ~RateEvaluator();
   int n_agents() const noexcept { return n_; }
   const RateParams& params() const noexcept { return params_; }
   /// Loads a Laplacian (N x N) to test pinning sets against.
   void set_laplacian(const Eigen::Ref<const Eigen::MatrixXd>& laplacian);
   void set_graph(const Graph& g);
-  /// rate(S) >= rho* (up to a relative 1e-12), by a Cholesky factorisation of L + C Psi_S - mu* I.
+  /// rate(S) >= rho* (up to a relative 1e-12), by an LDL^T test of L + C Psi_S - mu* I (all pivots > 0).
   /// `pinned[i]` != 0 marks agent i. No heap allocation.
   bool feasible(const std::uint8_t* pinned);
   /// lambda_min(L + C Psi_S) (symmetric eigen-solver on preallocated storage).
@@ -58,7 +64,7 @@ class RateEvaluator {
   Eigen::MatrixXd laplacian_;
   Eigen::MatrixXd work_;
   struct Impl;
-  std::shared_ptr<Impl> impl_;  // eigen-solver and Cholesky workspaces
+  std::unique_ptr<Impl> impl_;  // eigen-solver and LDL^T workspaces
 };
 
 }  // namespace pdma::pinning
