@@ -7,6 +7,7 @@
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
@@ -49,6 +50,24 @@ InverterParams pogaku_per_unit() {
   p.Kic = 16.0e3 / Zb;
   p.F = 0.75;
   return p;
+}
+
+std::string to_string(InverterModel m) { return m == InverterModel::Pogaku ? "pogaku" : "bus-regulated"; }
+
+InverterModel parse_inverter_model(const std::string& s) {
+  if (s == "pogaku") return InverterModel::Pogaku;
+  if (s == "bus-regulated") return InverterModel::BusRegulated;
+  throw std::invalid_argument("inverter: expected \"pogaku\" or \"bus-regulated\", got \"" + s + "\"");
+}
+
+Case with_inverter_model(Case c, InverterModel m) {
+  c.inverter = m;
+  for (Dg& d : c.dgs) d.inverter.model = m;
+  return c;
+}
+
+bool all_inverters(const Case& c, InverterModel m) {
+  return std::all_of(c.dgs.begin(), c.dgs.end(), [m](const Dg& d) { return d.inverter.model == m; });
 }
 
 InverterParams inverter_to_system_base(const InverterParams& own, double rating) {
@@ -117,8 +136,20 @@ int bus_ref(ObjectReader& r, std::string_view key, const std::map<int, int>& ids
   return it->second;
 }
 
-InverterParams read_inverter(ObjectReader& r, Units u, const Base& b, double rating_pu) {
+InverterModel read_inverter_model(ObjectReader& r, std::string_view key, InverterModel fallback) {
+  if (!r.has(key)) return fallback;
+  const std::string s = r.get<std::string>(key);
+  try {
+    return parse_inverter_model(s);
+  } catch (const std::invalid_argument&) {
+    r.fail(key, "expected \"pogaku\" or \"bus-regulated\", got \"" + s + "\"");
+  }
+  return fallback;
+}
+
+InverterParams read_inverter(ObjectReader& r, Units u, const Base& b, double rating_pu, InverterModel fallback) {
   InverterParams p;
+  p.model = read_inverter_model(r, "model", fallback);
   p.omega_c = positive(r, "omega_c");
   p.F = non_negative(r, "F");
   if (u == Units::PerUnit) {
@@ -173,6 +204,7 @@ Case parse_case(const nlohmann::json& j, const std::string& source) {
   const Base& B = c.base;
   const double wb = B.omega(), Zb = B.Z(), Sb = B.S_VA, Vb = B.V_V;
   c.rN = positive(root, "virtual_resistance");
+  c.inverter = read_inverter_model(root, "inverter", InverterModel::Pogaku);
   if (u == Units::SI) c.rN /= Zb;
 
   // Buses.
@@ -293,7 +325,7 @@ Case parse_case(const nlohmann::json& j, const std::string& source) {
                            "omega_c, rf, Lf, Cf, rc, Lc, Kpv, Kiv, Kpc, Kic, F)");
       if (!r.at("inverter").is_object()) r.fail("inverter", "expected an object of inverter parameters");
       ObjectReader inv = r.object("inverter");
-      d.inverter = read_inverter(inv, u, B, d.rating);
+      d.inverter = read_inverter(inv, u, B, d.rating, c.inverter);
       r.finish();
       c.dgs.push_back(d);
     }

@@ -72,6 +72,8 @@ Eigen::VectorXcd balanced_eigenvalues(const Eigen::MatrixXd& A0) {
   balance(A);
   Eigen::EigenSolver<Eigen::MatrixXd> es;
   es.setMaxIterations(kMaxQrIterationsPerRow * A.rows()).compute(A, false);
+  // Rarely the shifted QR stalls on the balanced matrix; the unbalanced one (same spectrum) then is the fallback.
+  if (es.info() != Eigen::Success) es.compute(A0, false);
   if (es.info() != Eigen::Success) throw std::runtime_error("eigenvalues: the QR iterations did not converge");
   const Eigen::VectorXcd l = es.eigenvalues();
   std::vector<int> idx;
@@ -107,9 +109,15 @@ void ModalAnalysis::compute() {
   for (int a = 0; a < r; ++a)
     for (int b = 0; b < r; ++b) A_(a, b) = J(keep_[static_cast<std::size_t>(a)], keep_[static_cast<std::size_t>(b)]);
   Eigen::MatrixXd B = A_;
-  const Eigen::VectorXd d = balance(B);
+  Eigen::VectorXd d = balance(B);
   Eigen::EigenSolver<Eigen::MatrixXd> es;
   es.setMaxIterations(kMaxQrIterationsPerRow * B.rows()).compute(B, true);
+  if (es.info() != Eigen::Success) {
+    // Rarely the shifted QR stalls on the balanced matrix; the unbalanced one (same spectrum) is the fallback.
+    B = A_;
+    d = Eigen::VectorXd::Ones(r);
+    es.compute(B, true);
+  }
   if (es.info() != Eigen::Success) throw std::runtime_error("ModalAnalysis: the QR iterations did not converge");
   const Eigen::VectorXcd l = es.eigenvalues();
   Eigen::MatrixXcd Vb = es.eigenvectors();

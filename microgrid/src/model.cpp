@@ -219,18 +219,24 @@ void Model::eval(const T* x, T* dx, T* work) const {
     const T& vbd = vbl.d;
     const T& vbq = vbl.q;
     const T w = wnl - dg.mp * P;                           // eq. (3)
-    const Pair<T> pq = power(vbl, Pair<T>{iod, ioq});      // eq. (1), at the bus
+    const bool pogaku = p.model == InverterModel::Pogaku;
+    // Eq. (1): Pogaku measures at the filter capacitor (vo), the bus-regulated variant at the bus (vb).
+    const Pair<T> pq = pogaku ? power(Pair<T>{vod, voq}, Pair<T>{iod, ioq}) : power(vbl, Pair<T>{iod, ioq});
     const T& pt = pq.d;
     const T& qt = pq.q;
     f[1] = p.omega_c * (pt - P);                           // eq. (2)
     f[2] = p.omega_c * (qt - Q);
     f[0] = k == ref ? T(0.0) : T(wb * (w - wcom));
-    // Voltage reference, eq. (3)-(4): V* = V_nl - nq Q at the bus, the coupling drop added.
+    // Voltage reference, eq. (3): V* = V_nl - nq Q. Pogaku: vo_d* = V*. Bus-regulated: the coupling drop added,
+    // vo_d* = V* + |vb + (rc + j omega xc) io| - |vb|, so that |vb| = V* in steady state.
     const T Vs = Vnl - dg.nq * Q;
-    const T ed = vbd + p.rc * iod - w * p.xc * ioq;
-    const T eq = vbq + p.rc * ioq + w * p.xc * iod;
     const T vmag = sqrt(vbd * vbd + vbq * vbq + kEps2);
-    const T vodref = Vs + sqrt(ed * ed + eq * eq + kEps2) - vmag;
+    T vodref = Vs;
+    if (!pogaku) {
+      const T ed = vbd + p.rc * iod - w * p.xc * ioq;
+      const T eq = vbq + p.rc * ioq + w * p.xc * iod;
+      vodref = Vs + sqrt(ed * ed + eq * eq + kEps2) - vmag;
+    }
     const T evd = vodref - vod, evq = -voq;
     f[3] = evd;
     f[4] = evq;
@@ -463,7 +469,8 @@ Eigen::VectorXd Model::state_from_power_flow(const PowerFlowResult& pf) const {
     const cd vok = vo[static_cast<std::size_t>(k)] * to_dq;
     const cd ilk = iok + j * w * p.bf * vok;             // capacitor current in steady state
     const cd vik = vok + cd(p.rf, w * p.xf) * ilk;       // inverter voltage
-    const cd S = vbk * std::conj(iok);                   // power into the bus
+    // The measured power of eq. (1) in steady state: at the capacitor (Pogaku) or at the bus (bus-regulated).
+    const cd S = (p.model == InverterModel::Pogaku ? vok : vbk) * std::conj(iok);
     double delta = phik - phi_ref;
     delta = std::remainder(delta, 2.0 * std::numbers::pi);
     x(dg_state(k, DgState::delta)) = k == c_.reference_dg ? 0.0 : delta;
@@ -485,7 +492,9 @@ Eigen::VectorXd Model::state_from_power_flow(const PowerFlowResult& pf) const {
       x(V_nl_state(k)) = d.V_nl;
     } else {
       x(omega_nl_state(k)) = w + d.mp * S.real();
-      x(V_nl_state(k)) = std::abs(V[static_cast<std::size_t>(d.bus)]) + d.nq * S.imag();
+      // Steady state of eq. (3): the regulated magnitude (|vo| for Pogaku, |vb| bus-regulated) = V_nl - nq Q.
+      const double Vreg = p.model == InverterModel::Pogaku ? std::abs(vok) : std::abs(V[static_cast<std::size_t>(d.bus)]);
+      x(V_nl_state(k)) = Vreg + d.nq * S.imag();
     }
   }
   return x;
@@ -494,6 +503,9 @@ Eigen::VectorXd Model::state_from_power_flow(const PowerFlowResult& pf) const {
 void EquilibriumOptions::validate() const {
   if (!(tolerance > 0.0)) throw std::invalid_argument("EquilibriumOptions.tolerance: expected > 0");
   if (max_iterations < 0) throw std::invalid_argument("EquilibriumOptions.max_iterations: expected >= 0");
+  if (!(continuation_step > 0.0)) throw std::invalid_argument("EquilibriumOptions.continuation_step: expected > 0 s");
+  if (continuation_steps < 0) throw std::invalid_argument("EquilibriumOptions.continuation_steps: expected >= 0");
+  if (continuation_check < 1) throw std::invalid_argument("EquilibriumOptions.continuation_check: expected >= 1");
 }
 
 double scaled_residual(const Model& model, const Eigen::VectorXd& x) {
@@ -510,19 +522,13 @@ double scaled_residual(const Model& model, const Eigen::VectorXd& x) {
   return r;
 }
 
-Equilibrium find_equilibrium(const Model& model, const Eigen::VectorXd& guess, const EquilibriumOptions& opt) {
-  opt.validate();
+namespace {
+
+/// Damped Newton on the non-frozen states `freei`, from `guess`.
+Equilibrium newton(const Model& model, const Eigen::VectorXd& guess, const std::vector<int>& freei,
+                   const EquilibriumOptions& opt) {
   const int n = model.size();
   if (guess.size() != n) throw std::invalid_argument("find_equilibrium: guess has the wrong size");
-  const std::vector<int> frozen = model.frozen_states();
-  std::vector<int> freei;
-  for (int i = 0, f = 0; i < n; ++i) {
-    if (f < static_cast<int>(frozen.size()) && frozen[static_cast<std::size_t>(f)] == i) {
-      ++f;
-      continue;
-    }
-    freei.push_back(i);
-  }
   const int nf = static_cast<int>(freei.size());
   Equilibrium e;
   e.x = guess;
@@ -536,7 +542,20 @@ Equilibrium find_equilibrium(const Model& model, const Eigen::VectorXd& guess, c
       ff(a) = f(freei[static_cast<std::size_t>(a)]);
       for (int b = 0; b < nf; ++b) Jf(a, b) = J(freei[static_cast<std::size_t>(a)], freei[static_cast<std::size_t>(b)]);
     }
-    const Eigen::VectorXd d = Eigen::PartialPivLU<Eigen::MatrixXd>(Jf).solve(-ff);
+    // Rows and columns equilibrated before the LU: the entries span ~1e9 (rN / L of short lines) down to ~1e-3
+    // (secondary-control rows), and unscaled partial pivoting loses the small rows' accuracy.
+    Eigen::VectorXd rs(nf), cs(nf);
+    for (int a = 0; a < nf; ++a) {
+      const double m = Jf.row(a).cwiseAbs().maxCoeff();
+      rs(a) = m > 0.0 ? 1.0 / m : 1.0;
+    }
+    Jf = rs.asDiagonal() * Jf;
+    for (int b = 0; b < nf; ++b) {
+      const double m = Jf.col(b).cwiseAbs().maxCoeff();
+      cs(b) = m > 0.0 ? 1.0 / m : 1.0;
+    }
+    Jf = Jf * cs.asDiagonal();
+    const Eigen::VectorXd d = cs.asDiagonal() * Eigen::PartialPivLU<Eigen::MatrixXd>(Jf).solve(-(rs.asDiagonal() * ff));
     if (!d.allFinite()) {
       e.message = "singular Jacobian";
       break;
@@ -564,6 +583,54 @@ Equilibrium find_equilibrium(const Model& model, const Eigen::VectorXd& guess, c
   e.converged = e.residual <= opt.tolerance;
   if (e.message.empty())
     e.message = e.converged ? "converged" : "not converged after " + std::to_string(e.iterations) + " Newton steps";
+  return e;
+}
+
+}  // namespace
+
+Equilibrium find_equilibrium(const Model& model, const Eigen::VectorXd& guess, const EquilibriumOptions& opt) {
+  opt.validate();
+  const int n = model.size();
+  if (guess.size() != n) throw std::invalid_argument("find_equilibrium: guess has the wrong size");
+  const std::vector<int> frozen = model.frozen_states();
+  std::vector<int> freei;
+  for (int i = 0, f = 0; i < n; ++i) {
+    if (f < static_cast<int>(frozen.size()) && frozen[static_cast<std::size_t>(f)] == i) {
+      ++f;
+      continue;
+    }
+    freei.push_back(i);
+  }
+  Equilibrium e = newton(model, guess, freei, opt);
+  if (e.converged || opt.continuation_steps == 0) return e;
+  // Pseudo-transient continuation from the guess: linearly implicit Euler, x += (I / tau - J)^-1 f(x).
+  const int nf = static_cast<int>(freei.size());
+  const double initial = e.residual_initial;
+  const std::string newton_message = e.message;
+  Eigen::VectorXd x = guess, f(n), ff(nf);
+  Eigen::MatrixXd J(n, n), M(nf, nf);
+  for (int step = 1; step <= opt.continuation_steps; ++step) {
+    model.rhs(0.0, x, f);
+    model.jacobian(0.0, x, J);
+    for (int a = 0; a < nf; ++a) {
+      ff(a) = f(freei[static_cast<std::size_t>(a)]);
+      for (int b = 0; b < nf; ++b) M(a, b) = -J(freei[static_cast<std::size_t>(a)], freei[static_cast<std::size_t>(b)]);
+      M(a, a) += 1.0 / opt.continuation_step;
+    }
+    const Eigen::VectorXd d = Eigen::PartialPivLU<Eigen::MatrixXd>(M).solve(ff);
+    if (!d.allFinite()) break;
+    for (int a = 0; a < nf; ++a) x(freei[static_cast<std::size_t>(a)]) += d(a);
+    if (step % opt.continuation_check != 0 && step != opt.continuation_steps) continue;
+    Equilibrium t = newton(model, x, freei, opt);
+    if (t.converged) {
+      t.residual_initial = initial;
+      t.continuation_steps = step;
+      t.message = "converged after " + std::to_string(step) + " pseudo-transient steps of " +
+                  std::to_string(opt.continuation_step) + " s (Newton from the guess: " + newton_message + ")";
+      return t;
+    }
+  }
+  e.message += "; pseudo-transient continuation did not reach a steady state either";
   return e;
 }
 

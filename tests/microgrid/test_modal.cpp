@@ -25,11 +25,11 @@ ModalAnalysis analyse(const OperatingPoint& op) {
 }  // namespace
 
 TEST(MicrogridModes, ShippedCasesAreSmallSignalStable) {
-  // Each case in its own control mode ("control" in the file), and the other mode where the case supports it.
-  // mg38 under primary control alone is NOT stable with Table I's droops (see the next test and docs/cases.md).
+  // Each case under both control modes with the default (Pogaku) inverter. mg38 under primary control alone is
+  // stable with it; with the bus-regulated variant it is not (next test and docs/cases.md).
   const std::pair<const char*, ControlMode> runs[] = {
-      {"mg38", ControlMode::Secondary}, {"mg38-5dg", ControlMode::Secondary}, {"mg38-5dg", ControlMode::Primary},
-      {"dg4", ControlMode::Primary},     {"dg4", ControlMode::Secondary}};
+      {"mg38", ControlMode::Secondary}, {"mg38", ControlMode::Primary}, {"mg38-5dg", ControlMode::Secondary},
+      {"mg38-5dg", ControlMode::Primary}, {"dg4", ControlMode::Primary}, {"dg4", ControlMode::Secondary}};
   for (const auto& [name, mode] : runs) {
     SCOPED_TRACE(std::string(name) + " " + to_string(mode));
     const OperatingPoint op = operating_point(load_case(mgtest::case_path(name)), mode);
@@ -42,9 +42,11 @@ TEST(MicrogridModes, ShippedCasesAreSmallSignalStable) {
 }
 
 TEST(MicrogridModes, Mg38PrimaryDroopModeAndItsLocus) {
-  // Under primary control only, Table I's droops destabilise a DG1/DG4 power-sharing mode (~11.7 Hz);
-  // halving every mp restores stability. The root locus must show the crossing.
-  const Case c = load_case(mgtest::case_path("mg38"));
+  // Under primary control only, with the bus-regulated inverter, Table I's droops destabilise a DG1/DG4
+  // power-sharing mode (~11.7 Hz); halving every mp restores stability. The root locus must show the crossing.
+  // With Pogaku's inverter the same mode is damped (-10.1 +- j57.3 1/s, 9.12 Hz): the negative output impedance
+  // of the bus-regulated reference is what destabilises it.
+  const Case c = with_inverter_model(load_case(mgtest::case_path("mg38")), InverterModel::BusRegulated);
   const ModalAnalysis full = analyse(operating_point(c, ControlMode::Primary));
   EXPECT_GT(full.max_real_part(), 0.0);
   EXPECT_NEAR(full.frequencies_hz()(0), 11.7, 0.5);
@@ -60,6 +62,10 @@ TEST(MicrogridModes, Mg38PrimaryDroopModeAndItsLocus) {
   EXPECT_LT(pts[0].max_real, 0.0);
   EXPECT_GT(pts[2].max_real, 0.0);
   EXPECT_NEAR(pts[2].max_real, full.max_real_part(), 1e-6);  // factor 1 = the case itself
+  const ModalAnalysis pogaku = analyse(operating_point(load_case(mgtest::case_path("mg38")), ControlMode::Primary));
+  EXPECT_NEAR(pogaku.max_real_part(), -10.08, 0.05);
+  EXPECT_NEAR(pogaku.frequencies_hz()(0), 9.12, 0.05);
+  EXPECT_EQ(pogaku.dominant_states(0, 1).front().first, "DG1.P");  // the same DG1 power-sharing mode
 }
 
 TEST(MicrogridModes, ReferenceAngleModeIsRemovedExplicitly) {
@@ -157,8 +163,9 @@ std::vector<std::pair<int, int>> comm_links(const std::string& name) {
 }
 
 // mg38 under secondary control with the given communication links and pinned DGs (1-based ids).
-Case mg38_with(const std::string& graph, const std::vector<int>& pinned_1based) {
-  Case c = load_case(mgtest::case_path("mg38"));
+Case mg38_with(const std::string& graph, const std::vector<int>& pinned_1based,
+               InverterModel inv = InverterModel::Pogaku) {
+  Case c = with_inverter_model(load_case(mgtest::case_path("mg38")), inv);
   c.secondary.links = comm_links(graph);
   c.secondary.pinned.clear();
   for (int k : pinned_1based) c.secondary.pinned.push_back(k - 1);
@@ -185,8 +192,10 @@ bool ends_with(const std::string& s, const std::string& e) {
 }  // namespace
 
 TEST(MicrogridModes, Mg38VoltageConsensusModeIsGcLambdaMin) {
-  // Eq. (30) on the full model: the slowest voltage-consensus mode is a real eigenvalue at -Cv lambda_min(L + Cgv Psi)
-  // (V* = V_nl - nq Q integrates the consensus error of |vb|, which the inner loops make track V*). Checked on the
+  // Eq. (30) on the full model with the bus-regulated inverter: the slowest voltage-consensus mode is a real
+  // eigenvalue at -Cv lambda_min(L + Cgv Psi) (V* = V_nl - nq Q integrates the consensus error of |vb|, which that
+  // inverter's inner loops make |vb| track exactly; Pogaku's makes vo track V*, so |vb| differs by the coupling
+  // drop and the mode is only near that value). Checked on the
   // paper's Case 1/Case 2 graphs and sets, and with Cv halved (the mode must move with the gain).
   struct Run {
     const char* graph;
@@ -197,7 +206,7 @@ TEST(MicrogridModes, Mg38VoltageConsensusModeIsGcLambdaMin) {
                       {"paper-gb", {1, 2, 5, 8, 10}, 1.0}, {"paper-gb", {2, 6, 7, 8, 10}, 1.0},
                       {"paper-gc", {3, 4, 6, 9, 10}, 1.0}, {"paper-ga", {1, 2, 6, 9}, 0.5}};
   for (const Run& r : runs) {
-    Case c = mg38_with(r.graph, r.pinned);
+    Case c = mg38_with(r.graph, r.pinned, InverterModel::BusRegulated);
     c.secondary.Cv *= r.cv_scale;
     const double rate = consensus_rate(c, c.secondary.Cv, c.secondary.Cgv);
     SCOPED_TRACE(std::string(r.graph) + ", Cv = " + std::to_string(c.secondary.Cv) + ", rate " + std::to_string(rate));
@@ -223,24 +232,44 @@ TEST(MicrogridModes, Mg38VoltageConsensusModeIsGcLambdaMin) {
 
 TEST(MicrogridModes, Mg38Case2SharingModeStability) {
   // The least-damped modes of mg38 under secondary control are power-sharing oscillations (CP loop through the
-  // angles; ~5.7-6.3 Hz), not the consensus modes above. With the paper's Psi^b = {2,6,7,8,10} on G^b (DG1 unpinned,
-  // two links) this mode is unstable at CP = 30 (docs/simulation.md); dnn's {1,2,5,8,10} and the old set keep it
-  // stable, and so does a power-sharing gain below the crossing (~0.73 x 30).
-  auto top_real = [](const Case& c) {
+  // angles; ~5-6.7 Hz), not the consensus modes above. With the paper's Psi^b = {2,6,7,8,10} on G^b (DG1 unpinned,
+  // two links) this mode is unstable at CP = 30 under both inverters (docs/simulation.md): +0.76 1/s with
+  // Pogaku's, +3.76 with the bus-regulated one; 10 % less CP stabilises it under Pogaku's (not under the other).
+  // dnn's {1,2,5,8,10} and the old set keep it stable, better damped under Pogaku's.
+  auto top = [](const Case& c) {
     const OperatingPoint op = operating_point(c, ControlMode::Secondary);
     EXPECT_TRUE(op.ok());
     return analyse(op);
   };
-  const ModalAnalysis a = top_real(mg38_with("paper-ga", {1, 2, 6, 9}));
-  EXPECT_NEAR(a.max_real_part(), -4.11, 0.05);                 // Case 1: slowest mode -4.11 +- j39.5
-  EXPECT_NEAR(std::abs(a.eigenvalues()(0).imag()), 39.5, 0.5);
-  const ModalAnalysis b = top_real(mg38_with("paper-gb", {2, 6, 7, 8, 10}));
-  EXPECT_GT(b.max_real_part(), 3.0);
-  EXPECT_NEAR(b.frequencies_hz()(0), 5.72, 0.05);
+  constexpr InverterModel kBus = InverterModel::BusRegulated;
+  // Pogaku (the default).
+  const ModalAnalysis a = top(mg38_with("paper-ga", {1, 2, 6, 9}));
+  EXPECT_NEAR(a.max_real_part(), -7.21, 0.05);  // Case 1: slowest mode -7.21 +- j42.3
+  EXPECT_NEAR(std::abs(a.eigenvalues()(0).imag()), 42.3, 0.5);
+  const ModalAnalysis b = top(mg38_with("paper-gb", {2, 6, 7, 8, 10}));
+  EXPECT_NEAR(b.max_real_part(), 0.76, 0.05);
+  EXPECT_NEAR(b.frequencies_hz()(0), 6.31, 0.05);
   EXPECT_EQ(b.dominant_states(0, 1).front().first, "DG1.P");
-  EXPECT_LT(top_real(mg38_with("paper-gb", {1, 2, 5, 8, 10})).max_real_part(), -2.0);
-  EXPECT_LT(top_real(mg38_with("paper-gb", {1, 2, 6, 9})).max_real_part(), -2.0);
-  Case low_cp = mg38_with("paper-gb", {2, 6, 7, 8, 10});
+  Case cp09 = mg38_with("paper-gb", {2, 6, 7, 8, 10});
+  cp09.secondary.CP *= 0.9;
+  EXPECT_LT(top(cp09).max_real_part(), -0.2);
+  EXPECT_LT(top(mg38_with("paper-gb", {1, 2, 5, 8, 10})).max_real_part(), -4.5);
+  EXPECT_LT(top(mg38_with("paper-gb", {1, 2, 6, 9})).max_real_part(), -4.5);
+  EXPECT_GT(top(mg38_with("paper-gc", {3, 4, 6, 9, 10})).max_real_part(), 0.5);  // Psi^c on G^c: +0.84
+  // Bus-regulated.
+  const ModalAnalysis ab = top(mg38_with("paper-ga", {1, 2, 6, 9}, kBus));
+  EXPECT_NEAR(ab.max_real_part(), -4.11, 0.05);  // -4.11 +- j39.5
+  EXPECT_NEAR(std::abs(ab.eigenvalues()(0).imag()), 39.5, 0.5);
+  const ModalAnalysis bb = top(mg38_with("paper-gb", {2, 6, 7, 8, 10}, kBus));
+  EXPECT_GT(bb.max_real_part(), 3.0);
+  EXPECT_NEAR(bb.frequencies_hz()(0), 5.72, 0.05);
+  EXPECT_EQ(bb.dominant_states(0, 1).front().first, "DG1.P");
+  Case cp09b = mg38_with("paper-gb", {2, 6, 7, 8, 10}, kBus);
+  cp09b.secondary.CP *= 0.9;
+  EXPECT_GT(top(cp09b).max_real_part(), 2.0);
+  EXPECT_LT(top(mg38_with("paper-gb", {1, 2, 5, 8, 10}, kBus)).max_real_part(), -2.0);
+  EXPECT_LT(top(mg38_with("paper-gb", {1, 2, 6, 9}, kBus)).max_real_part(), -2.0);
+  Case low_cp = mg38_with("paper-gb", {2, 6, 7, 8, 10}, kBus);
   low_cp.secondary.CP *= 0.5;
-  EXPECT_LT(top_real(low_cp).max_real_part(), -2.0);
+  EXPECT_LT(top(low_cp).max_real_part(), -2.0);
 }

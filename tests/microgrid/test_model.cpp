@@ -1,5 +1,7 @@
-// Dynamic model: x0 from the power flow is an equilibrium that agrees with the power flow, the exact Jacobian
-// matches finite differences of rhs, frame identities hold, and parameter updates act.
+// Dynamic model: under the bus-regulated inverter x0 from the power flow is an equilibrium that agrees with the power
+// flow; under Pogaku's inverter the equilibrium is the model's own (Newton) and meets Pogaku's steady-state
+// identities; the exact Jacobian matches finite differences of rhs under both; frame identities hold; parameter
+// updates act.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -38,10 +40,10 @@ TEST(MicrogridModel, StateLayoutAndNames) {
   EXPECT_EQ(unique.size(), m.state_names().size());
 }
 
-TEST(MicrogridModel, InitialStateIsAnEquilibriumAgreeingWithThePowerFlow) {
+TEST(MicrogridModel, BusRegulatedInitialStateIsAnEquilibriumAgreeingWithThePowerFlow) {
   for (const Named& n : kAll) {
     SCOPED_TRACE(std::string(n.name) + " " + to_string(n.mode));
-    const Case c = load_case(mgtest::case_path(n.name));
+    const Case c = with_inverter_model(load_case(mgtest::case_path(n.name)), InverterModel::BusRegulated);
     const OperatingPoint op = operating_point(c, n.mode);
     ASSERT_TRUE(op.ok()) << op.equilibrium.message;
     const Model& m = *op.model;
@@ -71,10 +73,50 @@ TEST(MicrogridModel, InitialStateIsAnEquilibriumAgreeingWithThePowerFlow) {
   }
 }
 
-TEST(MicrogridModel, JacobianMatchesFiniteDifferences) {
+TEST(MicrogridModel, PogakuEquilibriumIsTheModelsOwnSteadyState) {
+  // The default inverter: the equilibrium (Newton on f = 0 seeded by the power flow) meets Pogaku's steady-state
+  // identities (eqs. 1-3 with the derivatives zero), which the power flow of the bus-regulated model does not.
   for (const Named& n : kAll) {
     SCOPED_TRACE(std::string(n.name) + " " + to_string(n.mode));
-    const OperatingPoint op = operating_point(load_case(mgtest::case_path(n.name)), n.mode);
+    const Case c = load_case(mgtest::case_path(n.name));
+    ASSERT_TRUE(all_inverters(c, InverterModel::Pogaku));
+    const OperatingPoint op = operating_point(c, n.mode);
+    ASSERT_TRUE(op.ok()) << op.equilibrium.message;
+    EXPECT_LE(op.equilibrium.residual, 1e-12);
+    const Model& m = *op.model;
+    const Eigen::VectorXd& x = op.equilibrium.x;
+    const DgOutputs o = m.outputs(x);
+    double off_power_flow = 0.0;
+    for (int k = 0; k < c.n_dgs(); ++k) {
+      const Dg& d = c.dgs[static_cast<std::size_t>(k)];
+      const Pair<double> vo{x(m.dg_state(k, DgState::vo_d)), x(m.dg_state(k, DgState::vo_q))};
+      const Pair<double> io{x(m.dg_state(k, DgState::io_d)), x(m.dg_state(k, DgState::io_q))};
+      const Pair<double> s = power(vo, io);  // eq. (1) at the capacitor
+      EXPECT_NEAR(o.P(k), s.d, 1e-9);
+      EXPECT_NEAR(o.Q(k), s.q, 1e-9);
+      EXPECT_NEAR(vo.q, 0.0, 1e-9);                          // vo_q* = 0
+      EXPECT_NEAR(vo.d, o.V_nl(k) - d.nq * o.Q(k), 1e-9);   // vo_d* = V_nl - nq Q
+      EXPECT_NEAR(o.omega(k), o.omega(0), 1e-10);            // one frequency
+      if (n.mode == ControlMode::Primary) {
+        EXPECT_DOUBLE_EQ(o.omega_nl(k), d.omega_nl);
+        EXPECT_DOUBLE_EQ(o.V_nl(k), d.V_nl);
+      } else {
+        EXPECT_NEAR(o.omega(k), c.secondary.omega_ref, 1e-10);  // (24) restores the frequency
+        EXPECT_NEAR(o.V(k), c.secondary.V_ref, 1e-9);            // (22) the bus voltage
+        EXPECT_NEAR(d.mp * o.P(k), c.dgs[0].mp * o.P(0), 1e-9);  // (24) shares by droop
+      }
+      const DgFlow& f = op.power_flow.dg[static_cast<std::size_t>(k)];
+      off_power_flow = std::max(off_power_flow, std::abs(o.P(k) - f.P_G) + std::abs(o.Q(k) - f.Q_G));
+    }
+    EXPECT_GT(off_power_flow, 1e-4);  // not the power flow's state: the variant's own equilibrium
+  }
+}
+
+TEST(MicrogridModel, JacobianMatchesFiniteDifferences) {
+  for (const Named& n : kAll)
+   for (const InverterModel inv : {InverterModel::Pogaku, InverterModel::BusRegulated}) {
+    SCOPED_TRACE(std::string(n.name) + " " + to_string(n.mode) + " " + to_string(inv));
+    const OperatingPoint op = operating_point(with_inverter_model(load_case(mgtest::case_path(n.name)), inv), n.mode);
     ASSERT_TRUE(op.ok());
     const Model& m = *op.model;
     const int N = m.size();
@@ -132,20 +174,27 @@ TEST(MicrogridModel, FrameTransformationIdentities) {
     EXPECT_NEAR(ab.q, direct.q, 1e-14);
   }
   // In the model: at x0 each inverter's vo lies on its own d axis, and its delta is the angle of vo in the common
-  // frame, i.e. T(delta) maps the local terminal voltage onto the common-frame phasor.
-  const OperatingPoint op = operating_point(load_case(mgtest::case_path("dg4")), ControlMode::Primary);
-  ASSERT_TRUE(op.ok());
-  const Model& m = *op.model;
-  const Eigen::MatrixXd v = m.bus_voltages(op.equilibrium.x);
-  for (int k = 0; k < 4; ++k) {
-    const auto& x = op.equilibrium.x;
-    EXPECT_NEAR(x(m.dg_state(k, DgState::vo_q)), 0.0, 1e-9);
-    const double d = x(m.dg_state(k, DgState::delta));
-    const Pair<double> io = to_common(std::cos(d), std::sin(d), x(m.dg_state(k, DgState::io_d)), x(m.dg_state(k, DgState::io_q)));
-    const Pair<double> vb{v(k, 0), v(k, 1)};
-    const Pair<double> s = power(vb, io);
-    EXPECT_NEAR(s.d, x(m.dg_state(k, DgState::P)), 1e-9);  // the same power seen from the common frame
-    EXPECT_NEAR(s.q, x(m.dg_state(k, DgState::Q)), 1e-9);
+  // frame, i.e. T(delta) maps the local terminal voltage onto the common-frame phasor. The measured power, seen
+  // from the common frame: vo conj(io) under Pogaku's inverter, vb conj(io) under the bus-regulated one.
+  for (const InverterModel inv : {InverterModel::Pogaku, InverterModel::BusRegulated}) {
+    SCOPED_TRACE(to_string(inv));
+    const OperatingPoint op =
+        operating_point(with_inverter_model(load_case(mgtest::case_path("dg4")), inv), ControlMode::Primary);
+    ASSERT_TRUE(op.ok());
+    const Model& m = *op.model;
+    const Eigen::MatrixXd v = m.bus_voltages(op.equilibrium.x);
+    for (int k = 0; k < 4; ++k) {
+      const auto& x = op.equilibrium.x;
+      EXPECT_NEAR(x(m.dg_state(k, DgState::vo_q)), 0.0, 1e-9);
+      const double d = x(m.dg_state(k, DgState::delta));
+      const double cd = std::cos(d), sd = std::sin(d);
+      const Pair<double> io = to_common(cd, sd, x(m.dg_state(k, DgState::io_d)), x(m.dg_state(k, DgState::io_q)));
+      const Pair<double> vo = to_common(cd, sd, x(m.dg_state(k, DgState::vo_d)), x(m.dg_state(k, DgState::vo_q)));
+      const Pair<double> vb{v(k, 0), v(k, 1)};
+      const Pair<double> s = power(inv == InverterModel::Pogaku ? vo : vb, io);
+      EXPECT_NEAR(s.d, x(m.dg_state(k, DgState::P)), 1e-9);
+      EXPECT_NEAR(s.q, x(m.dg_state(k, DgState::Q)), 1e-9);
+    }
   }
 }
 
@@ -164,8 +213,7 @@ TEST(MicrogridModel, ZeroStateIsFiniteAndParameterUpdatesAct) {
   EXPECT_GT(f.cwiseAbs().maxCoeff(), 0.0);  // the inverters start to build up their voltage
   // A load step is a parameter update: the equilibrium stops being one, and a new equilibrium exists.
   const Eigen::VectorXd x0 = op.equilibrium.x;
-  m.rhs(0.0, x0, f);
-  EXPECT_LT(f.cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT(scaled_residual(m, x0), 1e-12);
   m.scale_load(0, 0.5);
   m.rhs(0.0, x0, g);
   EXPECT_GT(g.cwiseAbs().maxCoeff(), 1.0);

@@ -57,8 +57,21 @@ struct Load {
   double P0 = 0.0, Q0 = 0.0, V0 = 1.0, alpha = 0.0, beta = 0.0;  ///< Exponential
 };
 
+/// Which inverter equations a DG runs (docs/microgrid.md, "Inverter models"):
+/// - Pogaku: the published model (Pogaku, Prodanovic & Green 2007): p~, q~ from the capacitor voltage vo and the
+///   output current io (eq. 1), voltage reference vo_d* = V_nl - nq Q, vo_q* = 0 (eq. 3);
+/// - BusRegulated: p~, q~ from the bus voltage vb, vo_d* = V* + |vb + (rc + j omega xc) io| - |vb| (the coupling drop
+///   compensated so that |vb| follows the droop exactly; its steady state is the power flow (12)).
+enum class InverterModel { Pogaku, BusRegulated };
+
+/// "pogaku" / "bus-regulated".
+std::string to_string(InverterModel m);
+/// Parses "pogaku" / "bus-regulated"; throws std::invalid_argument otherwise.
+InverterModel parse_inverter_model(const std::string& s);
+
 /// Inverter, LCL filter and inner-controller parameters of one DG, in p.u. of the SYSTEM base (Pogaku 2007).
 struct InverterParams {
+  InverterModel model = InverterModel::Pogaku;  ///< the equations this DG runs
   double omega_c = 0.0;  ///< power-measurement low-pass cut-off [rad/s], eq. (2)
   double rf = 0.0;       ///< filter-inductor resistance
   double xf = 0.0;       ///< filter inductor Lf as reactance at f_base
@@ -106,6 +119,7 @@ struct Case {
   double rN = 1000.0;           ///< virtual resistance at every node (eq. 8), p.u.
   int reference_dg = 0;         ///< DG index whose d-q frame is the common D-Q frame (angle reference)
   ControlMode control = ControlMode::Secondary;  ///< the case's default control mode (CLI default)
+  InverterModel inverter = InverterModel::Pogaku; ///< the case-wide inverter model (a DG's own entry overrides it)
   std::vector<Bus> buses;
   std::vector<Line> lines;
   std::vector<Load> loads;
@@ -129,6 +143,12 @@ Case parse_case(const nlohmann::json& j, const std::string& source);
 /// Checks the structural rules of a case (connected, every island has a DG, indices in range, positive
 /// impedances and parameters); throws pdma::InputError with `source` and the field named.
 void validate_case(const Case& c);
+
+/// The case with every DG's inverter model set to `m` (and the case-wide default too).
+Case with_inverter_model(Case c, InverterModel m);
+
+/// True when every DG runs `m`.
+bool all_inverters(const Case& c, InverterModel m);
 
 /// Pogaku et al. (2007) inverter parameters in p.u. of the inverter's own rating (10 kVA, 381 V, 50 Hz base).
 InverterParams pogaku_per_unit();

@@ -12,13 +12,15 @@
 // The common frame is the reference DG's frame: its delta is identically 0 (derivative 0) and omega_com is its
 // omega. Node voltages are algebraic, v_k = rN (sum of currents into node k), eq. (8), and are substituted.
 //
-// Deviations from the paper's print, documented in docs/microgrid.md:
-// - p~, q~ (eq. 1) are evaluated with the bus voltage vb (the node the DG feeds), so that P, Q are the powers the
-//   power flow (12) assigns to the DG; the d-axis voltage reference implements eq. (4)'s compensation of the
-//   coupling impedance as vo_d* = V* + |vb + (rc + j omega xc) io| - |vb|, V* = V_nl - nq Q, which makes |vb| = V*
-//   exactly in steady state and is well defined at vb = 0;
-// - the power-sharing term of (24) is CP sum_j a_kj (mp_j P_j - mp_k P_k): the sign printed in (24) makes it
-//   destabilising (a DG above its share would speed up and take even more power).
+// Inverter equations, per DG (InverterParams::model, docs/microgrid.md "Inverter models"):
+// - Pogaku (default): p~, q~ (eq. 1) from the capacitor voltage vo and io; vo_d* = V_nl - nq Q, vo_q* = 0;
+// - BusRegulated: p~, q~ from the bus voltage vb (the node the DG feeds), so that P, Q are the powers the power flow
+//   (12) assigns to the DG, and vo_d* = V* + |vb + (rc + j omega xc) io| - |vb|, V* = V_nl - nq Q, which makes
+//   |vb| = V* exactly in steady state and is well defined at vb = 0.
+// Under either, the voltage consensus of (22) acts on the DG's bus-voltage magnitude |vb| (Table II's V).
+// Deviation from the paper's print, documented in docs/microgrid.md: the power-sharing term of (24) is
+// CP sum_j a_kj (mp_j P_j - mp_k P_k): the sign printed in (24) makes it destabilising (a DG above its share would
+// speed up and take even more power).
 // Thread safety: rhs() and jacobian() use internal work buffers; use one Model per thread.
 #pragma once
 
@@ -147,8 +149,15 @@ class Model {
 
 /// Settings of the steady-state solve.
 struct EquilibriumOptions {
-  double tolerance = 1e-9;  ///< on the scaled residual (see Equilibrium::residual)
-  int max_iterations = 20;
+  double tolerance = 1e-12;  ///< on the scaled residual (see Equilibrium::residual)
+  int max_iterations = 20;  ///< Newton steps per attempt
+  /// Pseudo-transient continuation when Newton from the guess fails: linearly implicit Euler steps of x' = f(x)
+  /// (x += (I / tau - J)^-1 f) of `continuation_step` seconds, Newton retried every `continuation_check` steps,
+  /// at most `continuation_steps` steps (0 = Newton only). It follows the model's own dynamics, so it reaches the
+  /// attracting steady state near the guess.
+  double continuation_step = 0.01;
+  int continuation_steps = 1000;
+  int continuation_check = 25;
   void validate() const;
 };
 
@@ -161,13 +170,15 @@ struct Equilibrium {
   /// terms it balances [dimensionless].
   double residual = 0.0;
   double residual_initial = 0.0;  ///< the same at the starting guess
+  int continuation_steps = 0;     ///< pseudo-transient steps taken before the final Newton (0: Newton alone)
   std::string message;
 };
 
 /// The scaled residual of a state (see Equilibrium::residual).
 double scaled_residual(const Model& model, const Eigen::VectorXd& x);
 
-/// Newton's method on f(x) = 0 over the non-frozen states, from `guess`.
+/// Newton's method on f(x) = 0 over the non-frozen states, from `guess`; pseudo-transient continuation (see
+/// EquilibriumOptions) when Newton alone does not converge.
 Equilibrium find_equilibrium(const Model& model, const Eigen::VectorXd& guess, const EquilibriumOptions& opt = {});
 
 /// The steady state of the model as it stands (after load or graph updates): the power flow of its current case
