@@ -11,6 +11,7 @@
 #include "command.hpp"
 #include "pdma/core/error.hpp"
 #include "pdma/pinning/solver.hpp"
+#include "pdma/simulation/stable_pinning.hpp"
 
 // A named namespace, not an anonymous one: the pdma target is a unity build (cli/CMakeLists.txt).
 namespace pdma::cli::decide_cmd {
@@ -26,6 +27,9 @@ struct DecideOptions {
   std::uint64_t seed = 1;
   std::string set;
   bool json = false;
+  std::string case_file;     ///< --stable: the microgrid whose closed loop must stay stable
+  bool stable = false;
+  double min_damping = 0.0;  ///< --stable: required margin sigma (1/s)
 };
 
 double checked_gain(double v, const char* option) {
@@ -80,6 +84,16 @@ void run(const DecideOptions& o) {
   const RateParams params(checked_gain(o.control_gain, "--control-gain"), checked_gain(o.pinning_gain, "--pinning-gain"),
                           checked_gain(o.rho_star, "--rho-star"));
   const Graph g = read_graph_file(o.graph);
+  if (o.stable) {  // rho* and small-signal stability of the case's closed loop (simulation/stable_pinning.hpp)
+    if (o.case_file.empty()) throw pdma::InputError("--stable: expected --case (the microgrid case to keep stable)");
+    pdma::simulation::StableOptions so;
+    so.min_damping = o.min_damping;
+    const auto d = pdma::simulation::decide_stable(pdma::microgrid::load_case(o.case_file), g, params, so);
+    if (o.json) std::cout << pdma::simulation::to_json(d, so).dump() << "\n";
+    else pdma::simulation::write_stable_decision(std::cout, d, so, params);
+    if (!d.found) pdma::cli::set_exit_code(1);
+    return;
+  }
   PinningResult r;
   std::string solver_name;
   if (!o.set.empty()) {
@@ -134,6 +148,10 @@ const pdma::cli::Registration reg{"decide", [](CLI::App& app) {
   sub->add_option("--seed", opts->seed, "seed of the GA")->capture_default_str();
   sub->add_option("--set", opts->set, "evaluate this set instead of solving, e.g. 1,2,6,9 (1-based agent ids)");
   sub->add_flag("--json", opts->json, "print one JSON object");
+  sub->add_option("--case", opts->case_file, "--stable: microgrid case (cases/*.json) checked by its linearisation");
+  sub->add_flag("--stable", opts->stable, "best set meeting rho* whose closed loop is small-signal stable (needs --case)");
+  sub->add_option("--min-damping", opts->min_damping, "--stable: require slowest real part <= -SIGMA (1/s)")
+      ->check(CLI::NonNegativeNumber);
   sub->callback([opts] { run(*opts); });
 }};
 

@@ -1,11 +1,13 @@
 // `pdma modes`: small-signal analysis of a case at its power-flow steady state, optionally a root locus and a
 // figure. Parses arguments only.
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
 #include <string>
 
 #include "command.hpp"
+#include "pdma/core/error.hpp"
 #include "pdma/microgrid/case.hpp"
 #include "pdma/microgrid/modal.hpp"
 #include "pdma/microgrid/model.hpp"
@@ -15,7 +17,7 @@
 namespace pdma::cli::modes_cmd {
 
 struct Args {
-  std::string case_file, mode, sweep, plot;
+  std::string case_file, mode, sweep, plot, inverter, steady_state;
   bool json = false, csv = false;
   double from = 0.5, to = 2.0;
   int steps = 16, rows = 40, top = 3;
@@ -29,7 +31,8 @@ std::string num(double v) {
 
 void run(const Args& a) {
   using namespace pdma::microgrid;
-  const Case c = load_case(a.case_file);
+  const Case c = a.inverter.empty() ? load_case(a.case_file)
+                                    : with_inverter_model(load_case(a.case_file), parse_inverter_model(a.inverter));
   const ControlMode mode = a.mode.empty() ? c.control : parse_control_mode(a.mode);
   SweepOptions so;
   if (!a.sweep.empty()) {
@@ -46,6 +49,11 @@ void run(const Args& a) {
     pdma::cli::set_exit_code(1);
     return;
   }
+  if (!a.steady_state.empty()) {
+    std::ofstream out(a.steady_state);
+    if (!out) throw pdma::InputError("--steady-state " + a.steady_state + ": cannot write the file");
+    write_steady_state_csv(out, *op.model, op.equilibrium.x);
+  }
   ModalAnalysis ma(*op.model, op.equilibrium.x);
   ma.compute();
   std::vector<SweepPoint> pts;
@@ -54,8 +62,12 @@ void run(const Args& a) {
     nlohmann::json j;
     j["case"] = c.name;
     j["mode"] = to_string(mode);
+    j["inverter"] = all_inverters(c, InverterModel::Pogaku) ? "pogaku"
+                    : all_inverters(c, InverterModel::BusRegulated) ? "bus-regulated" : "mixed";
     j["equilibrium"] = {{"converged", op.equilibrium.converged}, {"iterations", op.equilibrium.iterations},
-                        {"scaled_residual", op.equilibrium.residual}};
+                        {"continuation_steps", op.equilibrium.continuation_steps},
+                        {"scaled_residual", op.equilibrium.residual},
+                        {"scaled_residual_power_flow_state", op.equilibrium.residual_initial}};
     j["analysis"] = modes_json(ma, a.top);
     if (!a.sweep.empty()) j["sweep"] = sweep_json(so, pts);
     std::cout << j.dump(2) << '\n';
@@ -63,8 +75,16 @@ void run(const Args& a) {
     if (a.sweep.empty()) write_modes_csv(std::cout, ma, a.top);
     else write_sweep_csv(std::cout, pts);
   } else {
-    std::cout << "modes: case " << c.name << ", " << to_string(mode) << " control; x0 scaled residual "
-              << op.equilibrium.residual << "; removed (frozen) states:";
+    std::cout << "modes: case " << c.name << ", " << to_string(mode) << " control, inverter "
+              << (all_inverters(c, InverterModel::Pogaku)         ? "pogaku"
+                  : all_inverters(c, InverterModel::BusRegulated) ? "bus-regulated"
+                                                                  : "mixed")
+              << "; x0 scaled residual " << op.equilibrium.residual << " (power-flow state "
+              << op.equilibrium.residual_initial << ", " << op.equilibrium.iterations << " Newton steps"
+              << (op.equilibrium.continuation_steps > 0
+                      ? ", " + std::to_string(op.equilibrium.continuation_steps) + " pseudo-transient steps"
+                      : std::string())
+              << "); removed (frozen) states:";
     for (const std::string& s : ma.removed_state_names()) std::cout << ' ' << s;
     std::cout << '\n';
     write_modes_text(std::cout, ma, a.rows, a.top);
@@ -93,6 +113,8 @@ const pdma::cli::Registration reg{"modes", [](CLI::App& app) {
   sub->add_option("--case", args->case_file, "Case file (JSON, docs/cases.md)")->required();
   sub->add_option("--mode", args->mode, "secondary or primary control; default: the case's \"control\"")
       ->check(CLI::IsMember({"secondary", "primary"}));
+  sub->add_option("--inverter", args->inverter, "Inverter model of every DG: pogaku|bus-regulated (default: the case's)")
+      ->check(CLI::IsMember({"pogaku", "bus-regulated"}));
   auto* j = sub->add_flag("--json", args->json, "Print every mode (and the sweep) as JSON");
   sub->add_flag("--csv", args->csv, "Print every mode as CSV (with --sweep: the root locus)")->excludes(j);
   sub->add_option("--sweep", args->sweep, "Scale one parameter: mp, nq, omega_c, load, CP, C_omega, Cv")
@@ -103,6 +125,7 @@ const pdma::cli::Registration reg{"modes", [](CLI::App& app) {
   sub->add_option("--rows", args->rows, "Modes shown in the text table (0 = all)")->check(CLI::NonNegativeNumber);
   sub->add_option("--top", args->top, "Participating states listed per mode")->check(CLI::Range(1, 20));
   sub->add_option("--plot", args->plot, "Write a PNG of the eigenvalues (and root locus) with gnuplot");
+  sub->add_option("--steady-state", args->steady_state, "Write the steady state (node V, theta; DG P, Q, set points) as CSV");
   sub->callback([args] { run(*args); });
 }};
 

@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 namespace sim = pdma::simulation;
 
 struct Args {
-  std::string case_file, scenario, out, policy, model, from = "powerflow", mode;
+  std::string case_file, scenario, out, policy, model, from = "powerflow", mode, inverter;
   double until = 0.0;
   bool csv = false, nodes = false, quiet = false;
   std::optional<double> rtol, atol, max_step;
@@ -96,6 +96,7 @@ void run(const Args& a) {
       throw pdma::InputError("simulate: option '--mode': expected secondary or primary, got '" + a.mode + "'");
     }
   }
+  if (!a.inverter.empty()) o.inverter = pdma::microgrid::parse_inverter_model(a.inverter);
   o.until = a.until;
   o.csv = a.csv;
   o.record_node_voltages = a.nodes;
@@ -132,6 +133,8 @@ const pdma::cli::Registration reg{"simulate", [](CLI::App& app) {
   sub->add_option("--model", a->model, "dnn: model file (default: the scenario's policy.model)");
   sub->add_option("--from", a->from, "Initial state: powerflow (default), zero, or a run/state file (HDF5)");
   sub->add_option("--mode", a->mode, "Control mode: secondary|primary (default: the case's)");
+  sub->add_option("--inverter", a->inverter, "Inverter model of every DG: pogaku|bus-regulated (default: the case's)")
+      ->check(CLI::IsMember({"pogaku", "bus-regulated"}));
   sub->add_option("--until", a->until, "Stop at this time (s; default: the scenario's duration)");
   sub->add_flag("--csv", a->csv, "Also write the time series as <out>.csv");
   sub->add_flag("--node-voltages", a->nodes, "Record every node's voltage magnitude");

@@ -1,7 +1,7 @@
 # pdma::simulation — time-domain PDMA simulation: ODE-system interface and CVODE integrator, scenarios, the
 # pinning policy engine, the run file (HDF5) and the run summary. The microgrid model plugs in through OdeSystem.
 set(PDMA_SIMULATION_SOURCES src/integrator.cpp src/microgrid_plant.cpp src/plot.cpp src/policy.cpp src/run_file.cpp
-  src/scenario.cpp src/simulate.cpp src/simulation.cpp src/summary.cpp)
+  src/scenario.cpp src/simulate.cpp src/simulation.cpp src/stable_pinning.cpp src/summary.cpp)
 add_library(pdma_simulation STATIC ${PDMA_SIMULATION_SOURCES})
 add_library(pdma::simulation ALIAS pdma_simulation)
 set_target_properties(pdma_simulation PROPERTIES EXPORT_NAME simulation OUTPUT_NAME pdma_simulation)

@@ -101,6 +101,22 @@ void write_power_flow_csv(std::ostream& os, const Case& c, const PowerFlowResult
   }
 }
 
+void write_steady_state_csv(std::ostream& os, const Model& model, const Eigen::VectorXd& x) {
+  const Case& c = model.case_data();
+  const Eigen::MatrixXd v = model.bus_voltages(x);
+  const DgOutputs o = model.outputs(x);
+  const int rb = c.dgs[static_cast<std::size_t>(c.reference_dg)].bus;
+  const double a0 = std::atan2(v(rb, 1), v(rb, 0));
+  os << "node,V_pu,theta_deg,P_G_pu,Q_G_pu,omega_nl_pu,V_nl_pu\n" << std::setprecision(10);
+  for (int b = 0; b < c.n_buses(); ++b) {
+    const double th = std::remainder(std::atan2(v(b, 1), v(b, 0)) - a0, 2.0 * std::numbers::pi) * 180.0 / std::numbers::pi;
+    os << c.buses[static_cast<std::size_t>(b)].id << ',' << std::hypot(v(b, 0), v(b, 1)) << ',' << th;
+    const int k = c.dg_at_bus(b);
+    if (k >= 0) os << ',' << o.P(k) << ',' << o.Q(k) << ',' << o.omega_nl(k) << ',' << o.V_nl(k) << '\n';
+    else os << ",,,,\n";
+  }
+}
+
 nlohmann::json modes_json(const ModalAnalysis& ma, int top) {
   nlohmann::json j;
   const Eigen::VectorXd f = ma.frequencies_hz(), z = ma.damping_ratios();

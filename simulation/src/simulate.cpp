@@ -135,7 +135,8 @@ SimulateReport simulate(const SimulateOptions& opt) {
   };
 
   // ---- inputs -------------------------------------------------------------------------------------------------
-  const microgrid::Case c = microgrid::load_case(opt.case_path);
+  const microgrid::Case c = opt.inverter ? microgrid::with_inverter_model(microgrid::load_case(opt.case_path), *opt.inverter)
+                                         : microgrid::load_case(opt.case_path);
   const std::string scenario_source = opt.scenario_path ? opt.scenario_path->string() : std::string("(no scenario)");
   Scenario sc = opt.scenario_path ? read_scenario_file(*opt.scenario_path)
                                   : default_scenario(opt.until > 0.0 ? opt.until : 1.0);
@@ -185,6 +186,8 @@ SimulateReport simulate(const SimulateOptions& opt) {
                        " (case Cg_omega), rho* = " + num(params.rho_star) + " (scenario policy.rho_star)");
     model_note = (model->source().empty() ? std::string("(in memory)") : model->source()) +
                  " sha256:" + infer::model_hash(infer::model_to_json(*model));
+    // The recorded scenario names the model that decides (a scenario whose own policy is not dnn has none).
+    sc.policy.model = model->source().empty() ? std::string("(in memory)") : model->source();
   }
 
   // ---- operating point and initial state ------------------------------------------------------------------------

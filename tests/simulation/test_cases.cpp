@@ -39,10 +39,12 @@ struct CaseRun {
   ps::RunData data;
 };
 
-// One run per (scenario, policy, until), cached for the whole test program.
-const CaseRun& run(const std::string& scenario, ps::PolicyKind policy, double until = 0.0) {
+// One run per (scenario, policy, until, inverter), cached for the whole test program.
+const CaseRun& run(const std::string& scenario, ps::PolicyKind policy, double until = 0.0,
+                   pdma::microgrid::InverterModel inv = pdma::microgrid::InverterModel::Pogaku) {
   static std::map<std::string, CaseRun> cache;
-  const std::string key = scenario + "-" + std::string(ps::to_string(policy)) + "-" + std::to_string(until);
+  const std::string key = scenario + "-" + std::string(ps::to_string(policy)) + "-" + std::to_string(until) + "-" +
+                          pdma::microgrid::to_string(inv);
   auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   ps::SimulateOptions o;
@@ -52,6 +54,7 @@ const CaseRun& run(const std::string& scenario, ps::PolicyKind policy, double un
   o.policy = policy;
   if (policy == ps::PolicyKind::dnn) o.model_path = kSrc + "/models/n10-ws-k4.json";
   o.until = until;
+  o.inverter = inv;
   CaseRun r;
   r.report = ps::simulate(o);
   r.data = ps::read_run(o.out);
@@ -152,72 +155,90 @@ TEST(Case2, ExactRepinsToThePapersSets) {
   EXPECT_NEAR(r.data.decisions[1].effective_time, 1.52, 1e-12);  // the scenario's 20 ms decision delay
 }
 
+// Slowest mode of the full model on graph g with `set` pinned (0-based DGs).
+double slowest_on(const pdma::pinning::Graph& g, const std::vector<int>& set, pdma::microgrid::InverterModel inv) {
+  pdma::microgrid::Case c = pdma::microgrid::with_inverter_model(pdma::microgrid::load_case(kSrc + "/cases/mg38.json"), inv);
+  c.secondary.links.clear();
+  for (int u = 0; u < g.n_agents(); ++u)
+    for (int v = u + 1; v < g.n_agents(); ++v)
+      if (g.has_edge(u, v)) c.secondary.links.emplace_back(u, v);
+  c.secondary.pinned = set;
+  const auto op = pdma::microgrid::operating_point(c, pdma::microgrid::ControlMode::Secondary);
+  pdma::microgrid::ModalAnalysis ma(*op.model, op.equilibrium.x);
+  ma.compute();
+  return ma.max_real_part();
+}
+
 TEST(Case2, RecoveryWithFixedPinningIsNotSlowerOnThisModel) {
   // One would expect a measurably slower recovery with the fixed set (rate 8.44 < rho*) than with dnn re-pinning
-  // (12.11). On this model it is not, and the linearisation says why: after a load step the slowest mode is a
-  // power-sharing oscillation (CP loop), not the consensus mode, and on G^b it is nearly the same for both sets
-  // (about -2.47 and -2.51 1/s; docs/simulation.md). Asserted: the rates in force differ as designed; both runs
-  // settle within 1.5 s of each load event; the modal prediction (slowest real parts within 10 % of each other) and
-  // the measured settling times after the 2.5 s load rise agree in saying "no measurable difference" (within 15 %).
-  const CaseRun& f = run("case2", ps::PolicyKind::fixed);
-  const CaseRun& d = run("case2", ps::PolicyKind::dnn);
-  ASSERT_EQ(f.report.summary.events.size(), 5u);
-  ASSERT_EQ(d.report.summary.events.size(), 5u);
-  for (int e : {2, 4}) {
-    ASSERT_TRUE(f.report.summary.events[e].settling_omega.has_value());
-    ASSERT_TRUE(d.report.summary.events[e].settling_omega.has_value());
-    EXPECT_LE(*f.report.summary.events[e].settling_omega, 1.5);
-    EXPECT_LE(*d.report.summary.events[e].settling_omega, 1.5);
-    EXPECT_LT(f.report.summary.events[e].rate_in_force, 10.0);
-    EXPECT_GE(d.report.summary.events[e].rate_in_force, 10.0);
+  // (12.11). On this model it is not, under either inverter, and the linearisation says why: after a load step the
+  // slowest mode is a power-sharing oscillation (CP loop), not the consensus mode, and on G^b it is nearly the same
+  // for both sets (Pogaku: -4.74 and -4.75 1/s; bus-regulated: -2.47 and -2.51; docs/simulation.md). Asserted:
+  // the rates in force differ as designed; both runs settle within 1.5 s of each load event; the slowest real parts
+  // are within 10 % of each other; on the voltage channel (where Gc lambda_min acts: the decay rate of
+  // ||V - V_ref||, log-linear fit, after each load step under disruption) fixed is not slower than dnn by more
+  // than 15 %; with the bus-regulated inverter also the frequency settling after 2.5 s agrees within 15 %.
+  using pdma::microgrid::InverterModel;
+  for (const InverterModel inv : {InverterModel::Pogaku, InverterModel::BusRegulated}) {
+    SCOPED_TRACE(pdma::microgrid::to_string(inv));
+    const CaseRun& f = run("case2", ps::PolicyKind::fixed, 0.0, inv);
+    const CaseRun& d = run("case2", ps::PolicyKind::dnn, 0.0, inv);
+    ASSERT_EQ(f.report.summary.events.size(), 5u);
+    ASSERT_EQ(d.report.summary.events.size(), 5u);
+    for (int e : {2, 4}) {
+      const auto& fe = f.report.summary.events[e];
+      const auto& de = d.report.summary.events[e];
+      ASSERT_TRUE(fe.settling_omega.has_value());
+      ASSERT_TRUE(de.settling_omega.has_value());
+      EXPECT_LE(*fe.settling_omega, 1.5);
+      EXPECT_LE(*de.settling_omega, 1.5);
+      EXPECT_LT(fe.rate_in_force, 10.0);
+      EXPECT_GE(de.rate_in_force, 10.0);
+      ASSERT_TRUE(fe.decay_v.ok);
+      ASSERT_TRUE(de.decay_v.ok);
+      EXPECT_GT(fe.decay_v.rate, 0.85 * de.decay_v.rate) << "event " << e;
+    }
+    EXPECT_GT(d.report.summary.events[2].rate_in_force / f.report.summary.events[2].rate_in_force, 1.3);
+    ASSERT_EQ(f.data.graphs.size(), 3u);
+    ASSERT_EQ(f.data.graphs[1].n_edges(), 13);  // the stage after the first disruption (G^b)
+    const std::vector<int> fixed_set(f.data.decisions[0].set.begin(), f.data.decisions[0].set.end());
+    const std::vector<int> dnn_set(d.data.decisions[1].set.begin(), d.data.decisions[1].set.end());
+    const double sf = slowest_on(f.data.graphs[1], fixed_set, inv), sd = slowest_on(f.data.graphs[1], dnn_set, inv);
+    EXPECT_LT(sf, -1.0);
+    EXPECT_LT(sd, -1.0);
+    EXPECT_NEAR(sf / sd, 1.0, 0.1);
+    if (inv == InverterModel::BusRegulated) {
+      const double tf = *f.report.summary.events[2].settling_omega, td = *d.report.summary.events[2].settling_omega;
+      EXPECT_NEAR(tf / td, 1.0, 0.15);
+    }
   }
-  EXPECT_GT(d.report.summary.events[2].rate_in_force / f.report.summary.events[2].rate_in_force, 1.3);
-  // Slowest mode of the full model on G^b with each set in force after 2.5 s (the dnn set as the run decided it).
-  auto slowest = [&](const std::vector<int>& set) {
-    pdma::microgrid::Case c = pdma::microgrid::load_case(kSrc + "/cases/mg38.json");
-    const auto& g = f.data.graphs[1];  // the stage after the first disruption (G^b)
-    c.secondary.links.clear();
-    for (int u = 0; u < g.n_agents(); ++u)
-      for (int v = u + 1; v < g.n_agents(); ++v)
-        if (g.has_edge(u, v)) c.secondary.links.emplace_back(u, v);
-    c.secondary.pinned = set;
-    const auto op = pdma::microgrid::operating_point(c, pdma::microgrid::ControlMode::Secondary);
-    pdma::microgrid::ModalAnalysis ma(*op.model, op.equilibrium.x);
-    ma.compute();
-    return ma.max_real_part();
-  };
-  ASSERT_EQ(f.data.graphs.size(), 3u);
-  ASSERT_EQ(f.data.graphs[1].n_edges(), 13);
-  const std::vector<int> fixed_set(f.data.decisions[0].set.begin(), f.data.decisions[0].set.end());
-  const std::vector<int> dnn_set(d.data.decisions[1].set.begin(), d.data.decisions[1].set.end());
-  const double sf = slowest(fixed_set), sd = slowest(dnn_set);
-  EXPECT_LT(sf, -1.0);
-  EXPECT_LT(sd, -1.0);
-  EXPECT_NEAR(sf / sd, 1.0, 0.1);
-  const double tf = *f.report.summary.events[2].settling_omega, td = *d.report.summary.events[2].settling_omega;
-  EXPECT_NEAR(tf / td, 1.0, 0.15);
 }
 
 TEST(Case1, MeasuredDecayRateIsSetByTheSharingModeNotGcLambdaMin) {
-  // Both figures are in the summary. On the full model the measured decay of ||omega - 1|| after a load step
-  // (4.70, 4.64, 4.68 1/s) is not Gc lambda_min = 10.77 1/s: the frequency error is driven by the power-sharing term
-  // and decays with the least-damped mode of the linearisation, -4.11 +- j39.5 1/s (docs/simulation.md). Asserted:
-  // the measured rate is within 20 % of that mode's decay (the log-linear fit runs over an oscillation) and well
-  // below the consensus rate; the voltage-consensus mode's agreement with Gc lambda_min is checked in
-  // tests/microgrid (MicrogridModes.Mg38VoltageConsensusModeIsGcLambdaMin, 0.2 %).
-  const CaseRun& r = run("case1", ps::PolicyKind::exact);
-  const auto op = pdma::microgrid::operating_point(pdma::microgrid::load_case(kSrc + "/cases/mg38.json"),
-                                                   pdma::microgrid::ControlMode::Secondary);
-  pdma::microgrid::ModalAnalysis ma(*op.model, op.equilibrium.x);
-  ma.compute();
-  const double sigma = -ma.max_real_part();
-  ASSERT_GT(sigma, 0.0);
-  ASSERT_EQ(r.report.summary.events.size(), 3u);
-  for (const auto& e : r.report.summary.events) {
-    ASSERT_TRUE(e.decay_omega.ok);
-    EXPECT_NEAR(e.decay_omega.rate, sigma, 0.2 * sigma);
-    EXPECT_LT(e.decay_omega.rate, 0.6 * e.rate_in_force);
-    EXPECT_NEAR(e.rate_in_force, 10.7657, 5e-4);
+  // Both figures are in the summary. On the full model the measured decay of ||omega - 1|| after a load step is not
+  // Gc lambda_min = 10.77 1/s: the frequency error is driven by the power-sharing term and decays with the
+  // least-damped mode of the linearisation (docs/simulation.md): with Pogaku's inverter 8.33, 8.34, 8.33 1/s
+  // against the mode -7.21 +- j42.3; with the bus-regulated one 4.70, 4.64, 4.68 against -4.11 +- j39.5. Asserted:
+  // the measured rate is within 20 % of that mode's decay (the log-linear fit runs over an oscillation) and below
+  // the consensus rate (bus-regulated: well below, < 0.6 x); the voltage-consensus mode's agreement with
+  // Gc lambda_min (bus-regulated) is checked in tests/microgrid (MicrogridModes.Mg38VoltageConsensusModeIsGcLambdaMin).
+  using pdma::microgrid::InverterModel;
+  for (const InverterModel inv : {InverterModel::Pogaku, InverterModel::BusRegulated}) {
+    SCOPED_TRACE(pdma::microgrid::to_string(inv));
+    const CaseRun& r = run("case1", ps::PolicyKind::exact, 0.0, inv);
+    const auto op = pdma::microgrid::operating_point(
+        pdma::microgrid::with_inverter_model(pdma::microgrid::load_case(kSrc + "/cases/mg38.json"), inv),
+        pdma::microgrid::ControlMode::Secondary);
+    pdma::microgrid::ModalAnalysis ma(*op.model, op.equilibrium.x);
+    ma.compute();
+    const double sigma = -ma.max_real_part();
+    ASSERT_GT(sigma, 0.0);
+    ASSERT_EQ(r.report.summary.events.size(), 3u);
+    for (const auto& e : r.report.summary.events) {
+      ASSERT_TRUE(e.decay_omega.ok);
+      EXPECT_NEAR(e.decay_omega.rate, sigma, 0.2 * sigma);
+      EXPECT_LT(e.decay_omega.rate, (inv == InverterModel::Pogaku ? 0.85 : 0.6) * e.rate_in_force);
+      EXPECT_NEAR(e.rate_in_force, 10.7657, 5e-4);
+    }
   }
 }
-

@@ -59,7 +59,7 @@ ps::SimulateOptions dg4_options(const std::string& name) {
 
 }  // namespace
 
-TEST(Simulate, Dg4FromZeroSettlesToItsPrimaryPowerFlow) {
+TEST(Simulate, Dg4FromZeroSettlesToItsPrimarySteadyState) {
   ps::SimulateOptions o = dg4_options("dg4-zero");
   o.start = ps::StartKind::zero;
   o.mode = pm::ControlMode::Primary;
@@ -71,23 +71,23 @@ TEST(Simulate, Dg4FromZeroSettlesToItsPrimaryPowerFlow) {
   EXPECT_EQ(d.meta.control_mode, "primary");
   EXPECT_EQ(d.meta.start, "zero");
   EXPECT_DOUBLE_EQ(d.time(d.time.size() - 1), 1.0);
-  // The independent expectation: the primary-mode power flow of the same case.
+  // The independent expectation: the steady state of the same case found by Newton on f(x) = 0 (seeded by the
+  // primary-mode power flow), not by integrating.
   const pm::Case c = pm::load_case(o.case_path);
-  pm::PowerFlowOptions pf;
-  pf.mode = pm::PowerFlowMode::Primary;
-  const pm::PowerFlowResult flow = pm::solve_power_flow(c, pf);
-  ASSERT_TRUE(flow.converged);
-  // Tolerances: the slowest primary-mode eigenvalue of dg4 has real part -5.19 1/s (docs/microgrid.md), so at
-  // t = 1 s about e^-5.19 = 0.6 % of the initial deviation remains: P, Q within 1 %, omega within 5e-5 p.u.; and the
+  const pm::OperatingPoint op = pm::operating_point(c, pm::ControlMode::Primary);
+  ASSERT_TRUE(op.ok()) << op.equilibrium.message;
+  const pm::DgOutputs ss = op.model->outputs(op.equilibrium.x);
+  // Tolerances: the slowest primary-mode eigenvalue of dg4 has real part -7.28 1/s (docs/microgrid.md), so at
+  // t = 1 s about e^-7.28 = 0.07 % of the initial deviation remains: P, Q within 1 %, omega within 5e-5 p.u.; and the
   // error shrinks at least 5x between 0.5 s and 1 s (it is converging to this steady state, not another).
   const Eigen::Index last = d.time.size() - 1, half = 500;
   ASSERT_NEAR(d.time(half), 0.5, 1e-12);
   for (int k = 0; k < c.n_dgs(); ++k) {
-    EXPECT_NEAR(d.omega(last, k), flow.omega, 5e-5) << "DG" << k + 1;
-    EXPECT_NEAR(d.v(last, k), flow.V(c.dgs[k].bus), 1e-3) << "DG" << k + 1;
-    EXPECT_NEAR(d.p(last, k), flow.dg[k].P_G, 1e-2 * std::abs(flow.dg[k].P_G)) << "DG" << k + 1;
-    EXPECT_NEAR(d.q(last, k), flow.dg[k].Q_G, 1e-2 * std::max(0.1, std::abs(flow.dg[k].Q_G))) << "DG" << k + 1;
-    EXPECT_LT(std::abs(d.p(last, k) - flow.dg[k].P_G), 0.2 * std::abs(d.p(half, k) - flow.dg[k].P_G)) << "DG" << k + 1;
+    EXPECT_NEAR(d.omega(last, k), ss.omega(k), 5e-5) << "DG" << k + 1;
+    EXPECT_NEAR(d.v(last, k), ss.V(k), 1e-3) << "DG" << k + 1;
+    EXPECT_NEAR(d.p(last, k), ss.P(k), 1e-2 * std::abs(ss.P(k))) << "DG" << k + 1;
+    EXPECT_NEAR(d.q(last, k), ss.Q(k), 1e-2 * std::max(0.1, std::abs(ss.Q(k)))) << "DG" << k + 1;
+    EXPECT_LT(std::abs(d.p(last, k) - ss.P(k)), 0.2 * std::abs(d.p(half, k) - ss.P(k))) << "DG" << k + 1;
   }
   // Really from zero: the first sample has no power.
   EXPECT_NEAR(d.p.row(0).cwiseAbs().maxCoeff(), 0.0, 1e-12);

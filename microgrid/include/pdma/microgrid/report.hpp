@@ -24,6 +24,9 @@ void write_power_flow_csv(std::ostream& os, const Case& c, const PowerFlowResult
 
 /// Modes as JSON: every eigenvalue with frequency, damping and its `top` most participating states.
 nlohmann::json modes_json(const ModalAnalysis& ma, int top = 3);
+/// The steady state x of `model` as CSV, one row per bus: node id, |v| (p.u.), angle (deg, relative to the
+/// reference DG's bus, as Table II), and for a DG bus its P, Q (measured by its inverter model), omega_nl, V_nl.
+void write_steady_state_csv(std::ostream& os, const Model& model, const Eigen::VectorXd& x);
 /// Modes as a text table (`rows` slowest modes; all when rows <= 0).
 void write_modes_text(std::ostream& os, const ModalAnalysis& ma, int rows = 40, int top = 3);
 /// CSV: mode, real, imag, freq_hz, damping, then the top states and their participation.

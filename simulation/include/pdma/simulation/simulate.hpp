@@ -61,6 +61,8 @@ struct SimulateOptions {
   std::filesystem::path state_file;                   ///< start == state_file: the HDF5 file to read
   /// The control mode; none: the case's default ("control" in the case file). Primary freezes omega_nl, V_nl.
   std::optional<microgrid::ControlMode> mode;
+  /// The inverter model of every DG; none: the case file's ("inverter", default pogaku).
+  std::optional<microgrid::InverterModel> inverter;
 
   double until = 0.0;                 ///< s; > 0 stops there (<= the scenario's duration); 0 = the duration
   bool csv = false;                   ///< also write <out without .h5>.csv
