@@ -129,7 +129,7 @@ const pdma::cli::Registration reg{"simulate", [](CLI::App& app) {
   sub->add_option("--case", a->case_file, "Case file (cases/*.json)")->required();
   sub->add_option("--scenario", a->scenario, "Scenario file (cases/scenarios/*.json); none: no events");
   sub->add_option("--out", a->out, "Run file to write (HDF5); the summary goes to <out>.summary.json")->required();
-  sub->add_option("--policy", a->policy, "Override the scenario's pinning policy: fixed|exact|ga|dnn");
+  sub->add_option("--policy", a->policy, "Override the scenario's pinning policy: fixed|exact|ga|dnn|exact-stable");
   sub->add_option("--model", a->model, "dnn: model file (default: the scenario's policy.model)");
   sub->add_option("--from", a->from, "Initial state: powerflow (default), zero, or a run/state file (HDF5)");
   sub->add_option("--mode", a->mode, "Control mode: secondary|primary (default: the case's)");

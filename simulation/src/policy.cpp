@@ -8,6 +8,7 @@
 #include <string>
 
 #include "pdma/core/error.hpp"
+#include "pdma/simulation/stable_pinning.hpp"
 
 namespace pdma::simulation {
 
@@ -54,6 +55,40 @@ class DnnDecider final : public PinningDecider {
   DnnFunction f_;
 };
 
+// exact-stable, or dnn screened: the closed loop of `plant` on the decision's graph must meet the margin.
+class StableDecider final : public PinningDecider {
+ public:
+  StableDecider(PolicyKind kind, const microgrid::Case& plant, const pinning::RateParams& params, double sigma,
+                DnnFunction dnn)
+      : kind_(kind), plant_(plant), params_(params), exact_(params), dnn_(std::move(dnn)) {
+    opt_.min_damping = sigma;
+    opt_.validate();
+  }
+  PolicyKind kind() const noexcept override { return kind_; }
+  pinning::PinSet decide(const pinning::Graph& g, const std::vector<int>&, std::uint64_t) override {
+    const bool all_connected = g.n_agents() == plant_.n_dgs();
+    if (dnn_) {
+      pinning::PinSet s = dnn_(g);
+      if (!all_connected) return s;
+      const StabilityScreen screen(plant_, g);
+      if (screen.slowest_real_part(s) <= -opt_.min_damping) return s;
+      const StableDecision d = decide_stable(screen, g, params_, opt_);
+      return d.found ? d.set : s;
+    }
+    if (!all_connected) return exact_.solve(g).pinning;
+    const StableDecision d = decide_stable(plant_, g, params_, opt_);
+    return d.found ? d.set : exact_.solve(g).pinning;
+  }
+
+ private:
+  PolicyKind kind_;
+  microgrid::Case plant_;
+  pinning::RateParams params_;
+  pinning::ExactSolver exact_;
+  DnnFunction dnn_;
+  StableOptions opt_;
+};
+
 // Sorted, distinct, in range, or an error naming the policy.
 pinning::PinSet checked_set(pinning::PinSet set, int n, PolicyKind kind) {
   std::sort(set.begin(), set.end());
@@ -77,8 +112,25 @@ std::unique_ptr<PinningDecider> make_decider(const PolicySpec& spec, const pinni
     case PolicyKind::dnn:
       if (!dnn) throw InputError("policy dnn: no model loaded (give a model file with --model or policy.model)");
       return std::make_unique<DnnDecider>(std::move(dnn));
+    case PolicyKind::exact_stable:
+      throw InputError("policy exact-stable: needs the microgrid case whose closed loop it keeps stable");
   }
   throw std::logic_error("make_decider: unknown policy kind");
+}
+
+std::unique_ptr<PinningDecider> make_decider(const PolicySpec& spec, const pinning::RateParams& params, DnnFunction dnn,
+                                             const microgrid::Case* plant_case) {
+  const bool screened = spec.kind == PolicyKind::exact_stable || (spec.kind == PolicyKind::dnn && spec.stability_screen);
+  if (!screened) return make_decider(spec, params, std::move(dnn));
+  if (!plant_case) throw InputError("policy " + std::string(to_string(spec.kind)) + ": needs the microgrid case");
+  if (spec.kind == PolicyKind::dnn && !dnn)
+    throw InputError("policy dnn: no model loaded (give a model file with --model or policy.model)");
+  try {
+    return std::make_unique<StableDecider>(spec.kind, *plant_case, params, spec.min_damping,
+                                           spec.kind == PolicyKind::dnn ? std::move(dnn) : DnnFunction{});
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("policy.min_damping: ") + e.what());
+  }
 }
 
 pinning::Graph induced_subgraph(const pinning::Graph& g, const std::vector<bool>& active, std::vector<int>& ids) {

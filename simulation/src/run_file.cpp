@@ -150,7 +150,7 @@ void set_attr_i64(hid_t obj, const char* name, long v, const std::string& w) {
   set_attr(obj, name, H5T_NATIVE_INT64, &x, w);
 }
 
-constexpr std::size_t kPolicyChars = 8;
+constexpr std::size_t kPolicyChars = 16;
 
 }  // namespace
 

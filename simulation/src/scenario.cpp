@@ -20,6 +20,7 @@ std::string_view to_string(PolicyKind kind) noexcept {
     case PolicyKind::exact: return "exact";
     case PolicyKind::ga: return "ga";
     case PolicyKind::dnn: return "dnn";
+    case PolicyKind::exact_stable: return "exact-stable";
   }
   return "?";
 }
@@ -29,7 +30,8 @@ PolicyKind parse_policy_kind(std::string_view name) {
   if (name == "exact") return PolicyKind::exact;
   if (name == "ga") return PolicyKind::ga;
   if (name == "dnn") return PolicyKind::dnn;
-  throw InputError("unknown pinning policy '" + std::string(name) + "': expected fixed, exact, ga or dnn");
+  if (name == "exact-stable") return PolicyKind::exact_stable;
+  throw InputError("unknown pinning policy '" + std::string(name) + "': expected fixed, exact, ga, dnn or exact-stable");
 }
 
 std::string_view to_string(EventKind kind) noexcept {
@@ -46,6 +48,7 @@ bool operator==(const PolicySpec& a, const PolicySpec& b) {
   const auto& x = a.ga;
   const auto& y = b.ga;
   return a.kind == b.kind && a.set == b.set && a.model == b.model && a.rho_star == b.rho_star &&
+         a.min_damping == b.min_damping && a.stability_screen == b.stability_screen &&
          x.population == y.population && x.generations == y.generations && x.tournament == y.tournament &&
          x.crossover_rate == y.crossover_rate && x.mutation_rate == y.mutation_rate && x.elites == y.elites &&
          x.stall_generations == y.stall_generations && x.seed == y.seed;
@@ -168,7 +171,7 @@ PolicySpec read_policy(ObjectReader r) {
   try {
     p.kind = parse_policy_kind(kind);
   } catch (const InputError&) {
-    r.fail("kind", "expected 'fixed', 'exact', 'ga' or 'dnn', got '" + kind + "'");
+    r.fail("kind", "expected 'fixed', 'exact', 'ga', 'dnn' or 'exact-stable', got '" + kind + "'");
   }
   p.rho_star = r.get_or<double>("rho_star", p.rho_star);
   if (!(p.rho_star > 0.0)) r.fail("rho_star", "expected a number > 0, got " + fmt(p.rho_star));
@@ -212,8 +215,15 @@ PolicySpec read_policy(ObjectReader r) {
     case PolicyKind::dnn: {
       p.model = r.get<std::string>("model");
       if (p.model.empty()) r.fail("model", "expected the path of a model file");
+      p.stability_screen = r.get_or<bool>("stability_screen", false);
       break;
     }
+    case PolicyKind::exact_stable: break;
+  }
+  if (p.kind == PolicyKind::exact_stable || p.kind == PolicyKind::dnn) {
+    p.min_damping = r.get_or<double>("min_damping", 0.0);
+    if (!(p.min_damping >= 0.0) || !std::isfinite(p.min_damping))
+      r.fail("min_damping", "expected a number >= 0 (1/s), got " + fmt(p.min_damping));
   }
   r.finish();
   return p;
@@ -317,7 +327,9 @@ nlohmann::json to_json(const Scenario& s) {
                      {"stall_generations", g.stall_generations}, {"seed", g.seed}};
   } else if (s.policy.kind == PolicyKind::dnn) {
     p["model"] = s.policy.model;
+    p["stability_screen"] = s.policy.stability_screen;
   }
+  if (s.policy.kind == PolicyKind::dnn || s.policy.kind == PolicyKind::exact_stable) p["min_damping"] = s.policy.min_damping;
   j["policy"] = p;
   nlohmann::json ev = nlohmann::json::array();
   for (const Event& e : s.events) {

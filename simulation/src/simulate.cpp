@@ -227,7 +227,7 @@ SimulateReport simulate(const SimulateOptions& opt) {
 
   DnnFunction dnn;
   if (model) dnn = make_dnn_function(*model, c.n_dgs(), opt.decide_options);
-  PolicyEngine engine(make_decider(sc.policy, params, dnn), params, sc.decision_delay);
+  PolicyEngine engine(make_decider(sc.policy, params, dnn, &c), params, sc.decision_delay);
 
   IntegratorSettings is = integrator_settings(sc.solver);
   if (opt.rtol) is.rtol = *opt.rtol;

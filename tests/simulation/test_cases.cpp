@@ -169,6 +169,32 @@ double slowest_on(const pdma::pinning::Graph& g, const std::vector<int>& set, pd
   return ma.max_real_part();
 }
 
+TEST(Case2, ExactStableKeepsTheClosedLoopStableThroughTheRun) {
+  // The stability-constrained policy (Pogaku's inverter, margin 0): on G^b it passes over the rate-optimal
+  // Psi^b = {2,6,7,8,10} (unstable, +0.76 1/s) and on G^c over Psi^c = {3,4,6,9,10} (+0.84); every set meets rho*
+  // and the run settles after every load event (the exact policy's run does not: docs/simulation.md).
+  const CaseRun& r = run("case2", ps::PolicyKind::exact_stable);
+  ASSERT_TRUE(r.data.complete);
+  ASSERT_EQ(r.data.decisions.size(), 3u);
+  EXPECT_EQ(r.data.decisions[0].set, (pdma::pinning::PinSet{0, 1, 5, 8}));  // Psi^a is stable on G^a
+  EXPECT_NE(r.data.decisions[1].set, (pdma::pinning::PinSet{1, 5, 6, 7, 9}));
+  EXPECT_NE(r.data.decisions[2].set, (pdma::pinning::PinSet{2, 3, 5, 8, 9}));
+  for (const auto& d : r.data.decisions) EXPECT_GE(d.rate, 10.0);
+  for (int k = 1; k <= 2; ++k) {
+    std::vector<int> set(r.data.decisions[k].set.begin(), r.data.decisions[k].set.end());
+    EXPECT_LT(slowest_on(r.data.graphs[k], set, pdma::microgrid::InverterModel::Pogaku), 0.0) << "decision " << k;
+  }
+  const auto& ev = r.report.summary.events;
+  ASSERT_EQ(ev.size(), 5u);
+  for (int e : {0, 2, 4}) {
+    ASSERT_TRUE(ev[e].settling_omega.has_value()) << "event " << e;
+    EXPECT_LE(*ev[e].settling_omega, 1.5) << "event " << e;
+    EXPECT_LT(ev[e].sharing_spread_rel, 0.01) << "event " << e;
+  }
+  const CaseRun& x = run("case2", ps::PolicyKind::exact);  // the unscreened policy, for contrast
+  EXPECT_FALSE(x.report.summary.events[4].settling_omega.has_value());
+}
+
 TEST(Case2, RecoveryWithFixedPinningIsNotSlowerOnThisModel) {
   // One would expect a measurably slower recovery with the fixed set (rate 8.44 < rho*) than with dnn re-pinning
   // (12.11). On this model it is not, under either inverter, and the linearisation says why: after a load step the

@@ -1,11 +1,12 @@
 // Every shipped scenario with every policy runs: cases/scenarios/case1.json and case2.json on cases/mg38.json with
-// the policies fixed, exact, ga and dnn (models/n10-ws-k4.json), each to just after its first event (Case 1: the
+// the policies fixed, exact, ga, dnn (models/n10-ws-k4.json) and exact-stable, each to just after its first event (Case 1: the
 // load drop at 0.5 s; Case 2: the first disruption at 1.5 s and its re-pinning 20 ms later). Asserted per run:
 // it completes, the run file's recorded scenario reads back (the summary re-parses it) naming the policy that ran,
-// and every decision is what that policy promises: fixed keeps the case's set, exact/ga/dnn meet rho* = 10 on the
+// and every decision is what that policy promises: fixed keeps the case's set, the others meet rho* = 10 on the
 // graph in force, checked here by Gc lambda_min(L + C Psi) computed independently.
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 
@@ -40,7 +41,9 @@ struct Cell {
 class ScenarioPolicy : public ::testing::TestWithParam<Cell> {};
 
 std::string cell_name(const ::testing::TestParamInfo<Cell>& i) {
-  return std::string(i.param.scenario) + "_" + std::string(ps::to_string(i.param.policy));
+  std::string p(ps::to_string(i.param.policy));
+  std::replace(p.begin(), p.end(), '-', '_');  // gtest names: letters, digits, underscores
+  return std::string(i.param.scenario) + "_" + p;
 }
 
 }  // namespace
@@ -63,7 +66,9 @@ TEST_P(ScenarioPolicy, RunsAndEveryDecisionKeepsItsPromise) {
   // The recorded scenario is a valid scenario of the policy that ran (the summary of the file re-parses it).
   const ps::Scenario rec = ps::parse_scenario_text(d.meta.scenario_json, "recorded scenario");
   EXPECT_EQ(rec.policy.kind, cell.policy);
-  if (cell.policy == ps::PolicyKind::dnn) EXPECT_NE(rec.policy.model.find("n10-ws-k4.json"), std::string::npos);
+  if (cell.policy == ps::PolicyKind::dnn) {
+    EXPECT_NE(rec.policy.model.find("n10-ws-k4.json"), std::string::npos);
+  }
   EXPECT_NO_THROW(ps::summarize(d));
   const bool case2 = std::string(cell.scenario) == "case2";
   ASSERT_EQ(d.decisions.size(), case2 ? 2u : 1u);  // the initial decision (+ the first disruption's)
@@ -90,5 +95,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Cell{"case1", ps::PolicyKind::fixed, 0.6}, Cell{"case1", ps::PolicyKind::exact, 0.6},
                       Cell{"case1", ps::PolicyKind::ga, 0.6}, Cell{"case1", ps::PolicyKind::dnn, 0.6},
                       Cell{"case2", ps::PolicyKind::fixed, 1.6}, Cell{"case2", ps::PolicyKind::exact, 1.6},
-                      Cell{"case2", ps::PolicyKind::ga, 1.6}, Cell{"case2", ps::PolicyKind::dnn, 1.6}),
+                      Cell{"case2", ps::PolicyKind::ga, 1.6}, Cell{"case2", ps::PolicyKind::dnn, 1.6},
+                      Cell{"case1", ps::PolicyKind::exact_stable, 0.6},
+                      Cell{"case2", ps::PolicyKind::exact_stable, 1.6}),
     cell_name);

@@ -8,6 +8,7 @@
 #include <memory>
 #include <vector>
 
+#include "pdma/microgrid/case.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/rate.hpp"
 #include "pdma/pinning/solver.hpp"
@@ -33,6 +34,14 @@ class PinningDecider {
 /// settings), dnn (`dnn`, which must be set; throws pdma::InputError otherwise). `params` carries Gc, C and rho*.
 std::unique_ptr<PinningDecider> make_decider(const PolicySpec& spec, const pinning::RateParams& params,
                                              DnnFunction dnn = {});
+
+/// The same, with the microgrid whose closed loop exact-stable (and dnn with stability_screen) keep small-signal
+/// stable (stable_pinning.hpp; linearised at the case's nominal operating point on each decision's graph). When a
+/// DG is disconnected the screen is skipped (the plain exact / dnn set). When no set meets rho* and the margin,
+/// exact-stable falls back to the exact solver's set and dnn keeps its certified set. Throws pdma::InputError for
+/// exact-stable without a case.
+std::unique_ptr<PinningDecider> make_decider(const PolicySpec& spec, const pinning::RateParams& params, DnnFunction dnn,
+                                             const microgrid::Case* plant_case);
 
 /// One recorded decision.
 struct Decision {

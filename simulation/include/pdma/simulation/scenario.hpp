@@ -20,8 +20,9 @@
 namespace pdma::simulation {
 
 /// How the pinning set is decided at every communication change.
-enum class PolicyKind { fixed, exact, ga, dnn };
-/// "fixed", "exact", "ga", "dnn"; parse throws pdma::InputError on anything else.
+/// exact_stable: the exact solver's order screened by the closed loop's small-signal stability (stable_pinning.hpp).
+enum class PolicyKind { fixed, exact, ga, dnn, exact_stable };
+/// "fixed", "exact", "ga", "dnn", "exact-stable"; parse throws pdma::InputError on anything else.
 std::string_view to_string(PolicyKind kind) noexcept;
 PolicyKind parse_policy_kind(std::string_view name);
 
@@ -32,6 +33,11 @@ struct PolicySpec {
   pinning::GaSettings ga;        ///< ga: GA settings (seed included)
   std::string model;             ///< dnn: model file path as written in the scenario (see resolve_model_path)
   double rho_star = 10.0;        ///< required convergence rate rho* (1/s) of (33)
+  /// exact-stable, and dnn with stability_screen: required margin sigma (1/s), slowest real part <= -sigma.
+  double min_damping = 0.0;
+  /// dnn: check the certified set on the linearised closed loop; when it misses the margin, the exact-stable
+  /// search decides instead.
+  bool stability_screen = false;
   friend bool operator==(const PolicySpec&, const PolicySpec&);
 };
 
