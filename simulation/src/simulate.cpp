@@ -135,7 +135,8 @@ SimulateReport simulate(const SimulateOptions& opt) {
   };
 
   // ---- inputs -------------------------------------------------------------------------------------------------
-  const microgrid::Case c = microgrid::load_case(opt.case_path);
+  const microgrid::Case c = opt.inverter ? microgrid::with_inverter_model(microgrid::load_case(opt.case_path), *opt.inverter)
+                                         : microgrid::load_case(opt.case_path);
   const std::string scenario_source = opt.scenario_path ? opt.scenario_path->string() : std::string("(no scenario)");
   Scenario sc = opt.scenario_path ? read_scenario_file(*opt.scenario_path)
                                   : default_scenario(opt.until > 0.0 ? opt.until : 1.0);
@@ -185,6 +186,8 @@ SimulateReport simulate(const SimulateOptions& opt) {
                        " (case Cg_omega), rho* = " + num(params.rho_star) + " (scenario policy.rho_star)");
     model_note = (model->source().empty() ? std::string("(in memory)") : model->source()) +
                  " sha256:" + model->hash();
+    // The recorded scenario names the model that decides (a scenario whose own policy is not dnn has none).
+    sc.policy.model = model->source().empty() ? std::string("(in memory)") : model->source();
   }
 
   // ---- operating point and initial state ------------------------------------------------------------------------
@@ -224,7 +227,7 @@ SimulateReport simulate(const SimulateOptions& opt) {
 
   DnnFunction dnn;
   if (model) dnn = make_dnn_function(*model, c.n_dgs(), opt.decide_options);
-  PolicyEngine engine(make_decider(sc.policy, params, dnn), params, sc.decision_delay);
+  PolicyEngine engine(make_decider(sc.policy, params, dnn, &c), params, sc.decision_delay);
 
   IntegratorSettings is = integrator_settings(sc.solver);
   if (opt.rtol) is.rtol = *opt.rtol;
