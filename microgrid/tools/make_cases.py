@@ -1,10 +1,13 @@
 #!/usr/bin/env python3
-"""Builds cases/mg38.json, cases/mg38-5dg.json and cases/dg4.json from the reference data in a data folder
-(default /work/shared/data; its README gives the provenance of every number). Run once by the developers;
-the JSON files are what pdma reads. Usage: make_cases.py [DATA_DIR] [OUT_DIR]"""
+"""Builds cases/mg38.json, cases/mg38-5dg.json and cases/dg4.json from the reference data in DATA_DIR (the project's
+reference-data folder; its README gives the provenance of every number). Run by the developers when the reference
+data changes; the JSON files are what pdma reads. Usage: make_cases.py DATA_DIR [OUT_DIR] (OUT_DIR: cases/)"""
 import csv, json, math, os, sys
 
-data = sys.argv[1] if len(sys.argv) > 1 else "/work/shared/data"
+if len(sys.argv) < 2 or not os.path.isdir(sys.argv[1]):
+    sys.exit("usage: make_cases.py DATA_DIR [OUT_DIR]: DATA_DIR is the reference-data folder (table1_droop.csv, "
+             "mg38/, dg4_microgrid_params.csv, ...)" + ("" if len(sys.argv) < 2 else f"; {sys.argv[1]} is not a folder"))
+data = sys.argv[1]
 out = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__), "..", "..", "cases")
 
 def rows(path):
