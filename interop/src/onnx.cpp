@@ -37,6 +37,22 @@ constexpr std::int64_t kMaxTensorElements = std::int64_t{1} << 26;
 constexpr std::int64_t kExportOpset = 13;
 constexpr std::int64_t kExportIrVersion = 8;
 
+/// A string from the file as printable ASCII (other bytes as \xNN): keeps messages on one line and JSON valid.
+std::string printable(std::string_view text) {
+  std::string out;
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 0x20 && c < 0x7f) {
+      out += ch;
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    }
+  }
+  return out;
+}
+
 [[noreturn]] void fail(std::string_view source, const std::string& msg) {
   throw InputError(std::string(source) + ": " + msg);
 }
@@ -53,7 +69,7 @@ std::uint32_t le32(const unsigned char* p) {
 std::uint64_t le64(const unsigned char* p) { return std::uint64_t{le32(p)} | std::uint64_t{le32(p + 4)} << 32; }
 
 Tensor read_tensor(const onnx::TensorProto& t, std::string_view src) {
-  const std::string what = "tensor '" + t.name() + "'";
+  const std::string what = "tensor '" + printable(t.name()) + "'";
   if (t.data_location() == onnx::TensorProto::EXTERNAL || t.external_data_size() > 0)
     fail(src, what + ": external data is not supported (save the model with its weights inside the file)");
   Tensor out;
@@ -151,11 +167,12 @@ Parsed walk_graph(const onnx::GraphProto& graph, std::string_view src, OnnxImpor
   if (in.type().has_tensor_type()) {
     const auto& tt = in.type().tensor_type();
     if (tt.elem_type() != onnx::TensorProto::FLOAT)
-      fail(src, "input '" + in.name() + "': element type " + std::to_string(tt.elem_type()) + ", expected float32 (1)");
+      fail(src, "input '" + printable(in.name()) + "': element type " + std::to_string(tt.elem_type()) +
+                    ", expected float32 (1)");
     if (tt.has_shape()) {
       const int rank = tt.shape().dim_size();
       if (rank != 1 && rank != 2)
-        fail(src, "input '" + in.name() + "': rank " + std::to_string(rank) + ", expected [batch, N(N+1)/2]");
+        fail(src, "input '" + printable(in.name()) + "': rank " + std::to_string(rank) + ", expected [batch, N(N+1)/2]");
       const auto& last = tt.shape().dim(rank - 1);
       if (last.has_dim_value()) p.declared_input = last.dim_value();
     }
@@ -167,10 +184,11 @@ Parsed walk_graph(const onnx::GraphProto& graph, std::string_view src, OnnxImpor
   for (int i = 0; i < graph.node_size(); ++i) {
     const auto& nd = graph.node(i);
     const std::string& op = nd.op_type();
-    const std::string where = "node " + std::to_string(i) + (nd.name().empty() ? "" : " '" + nd.name() + "'") + " (" + op + ")";
+    const std::string where = "node " + std::to_string(i) + (nd.name().empty() ? "" : " '" + printable(nd.name()) + "'") +
+                              " (" + printable(op) + ")";
     if (!nd.domain().empty() && nd.domain() != "ai.onnx")
-      fail(src, where + ": operator domain '" + nd.domain() + "' is not supported (only the default ONNX domain)");
-    rep.ops.push_back(op);
+      fail(src, where + ": operator domain '" + printable(nd.domain()) + "' is not supported (only the default ONNX domain)");
+    rep.ops.push_back(printable(op));
     if (op == "Constant") {
       const onnx::AttributeProto* v = find_attr(nd, "value");
       if (nd.output_size() != 1 || !v || !v->has_t())
@@ -183,11 +201,11 @@ Parsed walk_graph(const onnx::GraphProto& graph, std::string_view src, OnnxImpor
       const std::string& name = nd.input(k);
       if (name == cur && data_idx < 0) data_idx = k;
       else if (!name.empty() && !consts.count(name))
-        fail(src, where + ": input '" + name + "' is neither the previous node's output nor a constant "
+        fail(src, where + ": input '" + printable(name) + "' is neither the previous node's output nor a constant "
                           "(only a chain of layers is supported)");
     }
     if (data_idx < 0)
-      fail(src, where + ": does not read the previous node's output '" + cur + "' (only a chain of layers is supported)");
+      fail(src, where + ": does not read the previous node's output '" + printable(cur) + "' (only a chain of layers is supported)");
     if (nd.output_size() < 1) fail(src, where + ": no output");
     auto const_input = [&](int k) -> const Tensor& {
       if (k >= nd.input_size() || nd.input(k).empty()) fail(src, where + ": missing input " + std::to_string(k));
@@ -278,7 +296,8 @@ Parsed walk_graph(const onnx::GraphProto& graph, std::string_view src, OnnxImpor
     cur = nd.output(0);
   }
   if (graph.output(0).name() != cur)
-    fail(src, "graph output '" + graph.output(0).name() + "' is not the last node's output '" + cur + "'");
+    fail(src, "graph output '" + printable(graph.output(0).name()) + "' is not the last node's output '" + printable(cur) +
+                  "'");
   if (p.layers.empty()) fail(src, "no dense layer (Gemm or MatMul) in the graph");
   p.last_activation_set = act_set;
   return p;
@@ -306,7 +325,7 @@ infer::Model import_onnx_bytes(std::string_view bytes, std::string_view source, 
     fail(source, "not an ONNX model (the protobuf message does not parse; truncated or another format?)");
   if (!m.has_graph()) fail(source, "not an ONNX model (no graph)");
   OnnxImportReport rep;
-  rep.producer = m.producer_name() + (m.producer_version().empty() ? "" : " " + m.producer_version());
+  rep.producer = printable(m.producer_name() + (m.producer_version().empty() ? "" : " " + m.producer_version()));
   for (const auto& os : m.opset_import())
     if (os.domain().empty() || os.domain() == "ai.onnx") rep.opset = os.version();
   rep.file_sha256 = sha256_hex(bytes);
@@ -352,7 +371,7 @@ infer::Model import_onnx_bytes(std::string_view bytes, std::string_view source, 
     const auto it = meta.find(key);
     if (it == meta.end()) return std::nullopt;
     const auto v = parse_number(it->second);
-    if (!v) fail(source, std::string("metadata '") + key + "': '" + it->second + "' is not a finite number");
+    if (!v) fail(source, std::string("metadata '") + key + "': '" + printable(it->second) + "' is not a finite number");
     return v;
   };
   pinning::RateParams decision;
@@ -371,7 +390,7 @@ infer::Model import_onnx_bytes(std::string_view bytes, std::string_view source, 
   else if (const auto t = meta_number("pdma.threshold")) threshold = static_cast<float>(*t);
 
   nlohmann::json training = {{"imported_from", {{"format", "onnx"},
-                                                {"file", std::string(source)},
+                                                {"file", printable(source)},
                                                 {"sha256", rep.file_sha256},
                                                 {"producer", rep.producer},
                                                 {"opset", rep.opset},

@@ -248,6 +248,29 @@ TEST(Onnx, StandardisationFromOptions) {
   EXPECT_THROW((void)pdma::interop::import_onnx_bytes(bytes, "<mem>", opt), pdma::InputError);
 }
 
+// Strings from the file (producer, node names) reach messages and the model's JSON only as printable ASCII.
+TEST(Onnx, FileStringsArePrintable) {
+  const Model m = small_model(4, 7);
+  onnx::ModelProto p;
+  ASSERT_TRUE(p.ParseFromString(pdma::interop::export_onnx_bytes(m)));
+  p.set_producer_name("caf\xc3 \x99\n");
+  std::string bytes;
+  ASSERT_TRUE(p.SerializeToString(&bytes));
+  pdma::interop::OnnxImportReport rep;
+  const Model back = pdma::interop::import_onnx_bytes(bytes, "<mem>", {}, &rep);
+  EXPECT_EQ(rep.producer.rfind("caf\\xc3 \\x99\\x0a", 0), 0u) << rep.producer;
+  EXPECT_FALSE(pdma::infer::model_hash(pdma::infer::model_to_json(back)).empty());  // the JSON text is valid
+  p.mutable_graph()->mutable_node(3)->set_op_type("Bad\nOp");
+  p.SerializeToString(&bytes);
+  try {
+    (void)pdma::interop::import_onnx_bytes(bytes, "F.onnx");
+    FAIL() << "accepted an unknown operator";
+  } catch (const pdma::InputError& e) {
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("(Bad\\x0aOp): unsupported operator"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Onnx, Refusals) {
   const auto expect_refusal = [](const std::string& bytes, const std::string& part) {
     try {
