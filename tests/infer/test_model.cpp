@@ -21,6 +21,8 @@ using namespace pdma::infer;
 namespace {
 
 const fs::path kData = fs::path(PDMA_SOURCE_DIR) / "tests/data/infer";
+// The malformed models are part of the malformed-input corpus (tests/data/bad/manifest.json).
+const fs::path kBad = fs::path(PDMA_SOURCE_DIR) / "tests/data/bad/model";
 
 std::string load_error(const fs::path& p, const LoadOptions& o = {}) {
   try {
@@ -60,7 +62,7 @@ class MalformedModel : public ::testing::TestWithParam<Malformed> {};
 
 TEST_P(MalformedModel, IsRefusedWithAMessageNamingTheProblem) {
   const auto [file, expect] = GetParam();
-  const std::string msg = load_error(kData / file);
+  const std::string msg = load_error(file == std::string("no_such_file.json") ? kData / file : kBad / file);
   ASSERT_FALSE(msg.empty()) << file << " was accepted";
   EXPECT_NE(msg.find(file), std::string::npos) << "message does not name the file: " << msg;
   EXPECT_NE(msg.find(expect), std::string::npos) << "message for " << file << ": " << msg;
@@ -77,7 +79,7 @@ INSTANTIATE_TEST_SUITE_P(
                       Malformed{"failing_test_vectors.json", "field 'test_vectors[1].output[2]'"},
                       Malformed{"wrong_n.json", "field 'input_size': expected N(N+1)/2 = 10 for N = 4"},
                       Malformed{"foreign_format.json", "field 'format': expected \"pinning-mlp\""},
-                      Malformed{"unknown_key.json", "field 'extra'"},
+                      Malformed{"unknown_top_level_key.json", "field 'extra'"},
                       Malformed{"no_such_file.json", "no such model file"}));
 
 TEST(ModelFile, ExpectedAgentsRefusesAModelForAnotherN) {
@@ -90,10 +92,10 @@ TEST(ModelFile, ExpectedAgentsRefusesAModelForAnotherN) {
 TEST(ModelFile, VerificationCanBeSkippedExplicitly) {
   LoadOptions o;
   o.run_test_vectors = false;
-  EXPECT_NO_THROW((void)load_model(kData / "failing_test_vectors.json", o));
-  EXPECT_THROW((void)load_model(kData / "bad_hash.json", o), pdma::InputError);
+  EXPECT_NO_THROW((void)load_model(kBad / "failing_test_vectors.json", o));
+  EXPECT_THROW((void)load_model(kBad / "bad_hash.json", o), pdma::InputError);
   o.verify_hash = false;  // bad_hash.json changed a bias: its test vectors fail too, hence both off
-  EXPECT_NO_THROW((void)load_model(kData / "bad_hash.json", o));
+  EXPECT_NO_THROW((void)load_model(kBad / "bad_hash.json", o));
 }
 
 TEST(ModelFile, SaveLoadRoundTripIsIdentical) {

@@ -117,7 +117,7 @@ TEST(Cli, BadInputExitsTwoWithTheFileNamed) {
   std::string out;
   EXPECT_EQ(run("train --data " + (dir / "not_h5.h5").string() + " --out " + (dir / "m.json").string(), &out), 2);
   EXPECT_NE(out.find("not_h5.h5"), std::string::npos) << out;
-  EXPECT_EQ(run("evaluate --model " + std::string(PDMA_SOURCE_DIR) + "/tests/data/infer/wrong_shape.json --data " +
+  EXPECT_EQ(run("evaluate --model " + std::string(PDMA_SOURCE_DIR) + "/tests/data/bad/model/wrong_shape.json --data " +
                     (dir / "not_h5.h5").string(),
                 &out),
             2);

@@ -2,7 +2,7 @@
 """Writes the small model-file fixtures of tests/infer (N = 3) in pdma's model format v1, with nothing but the
 Python standard library: it is also the reference for writing a model trained elsewhere (PyTorch, Keras).
 
-    python3 tests/data/infer/make_fixtures.py      # rewrites the *.json files next to this script
+    python3 tests/data/infer/make_fixtures.py      # rewrites valid.json here and the malformed models in tests/data/bad/model/
 
 The hash is SHA-256 of the document without "sha256", dumped with sorted keys, no whitespace and UTF-8 strings.
 """
@@ -65,11 +65,14 @@ def base_model():
     return doc
 
 
+BAD = os.path.join(HERE, "..", "bad", "model")  # the malformed-input corpus (tests/data/bad/, manifest.json)
+
+
 def write(name, doc, rehash=True, allow_nan=False):
     doc = copy.deepcopy(doc)
     if rehash:
         doc["sha256"] = model_hash(doc)
-    with open(os.path.join(HERE, name), "w", encoding="utf-8") as f:
+    with open(os.path.join(HERE if name == "valid.json" else BAD, name), "w", encoding="utf-8") as f:
         json.dump(doc, f, allow_nan=allow_nan)
         f.write("\n")
 
@@ -106,7 +109,7 @@ def main():
     write("foreign_format.json", d)
 
     d = copy.deepcopy(good); d["extra"] = 1
-    write("unknown_key.json", d)
+    write("unknown_top_level_key.json", d)
 
 
 if __name__ == "__main__":
