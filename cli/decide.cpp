@@ -26,6 +26,7 @@ struct DecideOptions {
   std::uint64_t seed = 1;
   std::string set;
   bool json = false;
+  double time_limit = 0.0;  // seconds of the exact solver (0 = run to proof)
 };
 
 double checked_gain(double v, const char* option) {
@@ -87,12 +88,14 @@ void run(const DecideOptions& o) {
     solver_name = "given";
   } else {
     const SolverKind kind = parse_solver_kind(o.solver);
-    if (kind == SolverKind::exact && g.n_agents() > 24)
-      throw pdma::InputError(o.graph + ": " + std::to_string(g.n_agents()) +
-                             " agents: the exact solver handles at most 24 (use --solver ga)");
+    if (!std::isfinite(o.time_limit) || o.time_limit < 0.0)
+      throw pdma::InputError("--time-limit = " + std::to_string(o.time_limit) +
+                             ": expected seconds >= 0 (0 = run to proof)");
     GaSettings ga;
     ga.seed = o.seed;
-    r = make_solver(kind, params, ga)->solve(g);
+    ExactBudget budget;
+    budget.time_limit_s = o.time_limit;
+    r = kind == SolverKind::exact ? ExactSolver(params, 64, budget).solve(g) : make_solver(kind, params, ga)->solve(g);
     solver_name = std::string(to_string(kind));
   }
   const double elapsed_us = r.elapsed_s * 1e6;
@@ -106,6 +109,11 @@ void run(const DecideOptions& o) {
     j["rate"] = r.rate;
     j["feasible"] = r.feasible;
     j["optimal"] = r.optimal;
+    if (solver_name == "exact") {  // proven bounds: k* >= the first, lambda_min at this cardinality <= the second
+      j["cardinality_lower_bound"] = r.cardinality_lower_bound;
+      j["lambda_upper_bound"] = r.lambda_upper_bound;
+      j["stopped"] = r.stopped;
+    }
     j["solver"] = solver_name;
     j["elapsed_us"] = elapsed_us;
     std::cout << j.dump() << "\n";
@@ -119,7 +127,11 @@ void run(const DecideOptions& o) {
             << "rate:         " << fmt(r.rate, 6) << " 1/s   (Gc * lambda_min, Gc = " << fmt(params.control_gain, 6)
             << "; required rho* = " << fmt(params.rho_star, 6) << ")\n"
             << "feasible:     " << (r.feasible ? "yes" : "no") << "\n"
-            << "optimal:      " << (!o.set.empty() ? "n/a (a given set)" : r.optimal ? "yes (proven)" : "not proven") << "\n"
+            << "optimal:      " << (!o.set.empty() ? "n/a (a given set)" : r.optimal ? "yes (proven)" : "not proven")
+            << (r.stopped ? "   (time limit reached: k* >= " + std::to_string(r.cardinality_lower_bound) +
+                                ", lambda_min at this cardinality <= " + fmt(r.lambda_upper_bound, 6) + ")"
+                          : std::string())
+            << "\n"
             << "time:         " << fmt(elapsed_us, 4) << " us\n";
 }
 
@@ -134,6 +146,9 @@ const pdma::cli::Registration reg{"decide", [](CLI::App& app) {
   sub->add_option("--seed", opts->seed, "seed of the GA")->capture_default_str();
   sub->add_option("--set", opts->set, "evaluate this set instead of solving, e.g. 1,2,6,9 (1-based agent ids)");
   sub->add_flag("--json", opts->json, "print one JSON object");
+  sub->add_option("--time-limit", opts->time_limit,
+                  "exact solver: stop after SECONDS with the best set found and proven bounds (0 = run to proof)")
+      ->capture_default_str();
   sub->callback([opts] { run(*opts); });
 }};
 

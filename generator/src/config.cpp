@@ -75,8 +75,11 @@ void GeneratorConfig::validate() const {
   gain("rho_star", rate.rho_star);
   if (chunk_size < 1) bad("chunk_size", "expected an integer >= 1 (base topologies per chunk), got " +
                               std::to_string(chunk_size));
-  if (labeler == Labeler::exact && n_agents > 24)
-    bad("labeler", "the exact solver handles N <= 24; use \"ga\" or \"auto\" for N = " + std::to_string(n_agents));
+  if (labeler == Labeler::exact && n_agents > 64)
+    bad("labeler", "the exact solver handles N <= 64; use \"ga\" or \"auto\" for N = " + std::to_string(n_agents));
+  if (exact_node_limit < 0)
+    bad("exact_node_limit", "expected an integer >= 0 (search nodes per sample, 0 = run to proof), got " +
+                                std::to_string(exact_node_limit));
   try {
     ga_settings().validate();
   } catch (const std::invalid_argument& e) {
@@ -111,7 +114,7 @@ nlohmann::json GeneratorConfig::to_json() const {
                         {"tournament", ga.tournament},       {"crossover_rate", ga.crossover_rate},
                         {"mutation_rate", ga.mutation_rate}, {"elites", ga.elites},
                         {"stall_generations", ga.stall_generations}};
-  return {{"description", description},
+  nlohmann::json j = {{"description", description},
           {"n_agents", n_agents},
           {"topology", topo},
           {"n_topologies", n_topologies},
@@ -124,6 +127,8 @@ nlohmann::json GeneratorConfig::to_json() const {
           {"seed", seed},
           {"chunk_size", chunk_size},
           {"dedupe", dedupe}};
+  if (exact_node_limit > 0) j["exact_node_limit"] = exact_node_limit;  // absent = 0: older configs keep their bytes
+  return j;
 }
 
 std::string GeneratorConfig::canonical_json() const { return to_json().dump(); }
@@ -209,6 +214,7 @@ GeneratorConfig parse_config(const nlohmann::json& j, std::string_view source) {
   c.seed = r.get<std::uint64_t>("seed");
   c.chunk_size = r.get_or<int>("chunk_size", c.chunk_size);
   c.dedupe = r.get_or<bool>("dedupe", false);
+  c.exact_node_limit = r.get_or<std::int64_t>("exact_node_limit", 0);
   r.finish();
   try {
     c.validate();

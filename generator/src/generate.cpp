@@ -21,7 +21,13 @@ constexpr int kMaxDraws = 1000;  // redraws of a disconnected Erdos-Renyi base t
 
 ChunkGenerator::ChunkGenerator(const GeneratorConfig& config) : config_(config) {
   config_.validate();
-  solver_ = pinning::make_solver(config_.label_solver(), config_.rate, config_.ga_settings());
+  if (config_.label_solver() == pinning::SolverKind::exact) {
+    pinning::ExactBudget budget;
+    budget.node_limit = config_.exact_node_limit;
+    solver_ = std::make_unique<pinning::ExactSolver>(config_.rate, 64, budget);
+  } else {
+    solver_ = pinning::make_solver(config_.label_solver(), config_.rate, config_.ga_settings());
+  }
 }
 
 ChunkGenerator::~ChunkGenerator() = default;

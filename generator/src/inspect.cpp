@@ -99,7 +99,8 @@ nlohmann::json stats_to_json(const dataset::DatasetReader& reader, const Dataset
           {"topologies", s.topologies},
           {"samples_per_topology", s.topologies > 0 ? static_cast<double>(s.samples) / s.topologies : 0.0},
           {"max_removed_links", s.max_removed_links},
-          {"optimal", s.optimal},
+          {"optimal", s.optimal},  // labels proven optimal (the exact labeller run to proof)
+          {"optimal_share", s.samples > 0 ? static_cast<double>(s.optimal) / static_cast<double>(s.samples) : 0.0},
           {"feasible", s.feasible},
           {"rate", {{"min", s.rate_min}, {"mean", s.rate_mean}, {"max", s.rate_max}}},
           {"cardinality_histogram", hist},

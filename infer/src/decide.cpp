@@ -257,9 +257,6 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
     throw std::invalid_argument("DecideOptions.search_budget: expected >= 0, got " +
                                 std::to_string(options_.search_budget));
   if (max_batch_ < 1) throw std::invalid_argument("Decider: max_batch must be >= 1");
-  if (options_.decoding == Decoding::guided_exact && n_ > 24)
-    throw std::invalid_argument("DecideOptions.decoding: guided_exact needs N <= 24 (the exact solver's limit), the "
-                                "model is for N = " + std::to_string(n_));
   hint_.priority.reserve(n_);
   hint_.incumbent.reserve(n_);
   graph_ = pinning::Graph(n_);

@@ -97,6 +97,17 @@ class ExactSearch {
       for (int j = i + 1; j < n_; ++j) tmat(0)[idx(i, j)] = a_[idx(i, j)];
   }
 
+  /// Stops the search (stopped() then true) once it has visited more than `node_limit` nodes (0 = no limit) or
+  /// `time_limit_s` seconds have passed since `t0` (0 = no limit; the clock is read every 256 nodes).
+  void set_budget(std::int64_t node_limit, double time_limit_s, std::chrono::steady_clock::time_point t0) {
+    node_limit_ = node_limit;
+    time_limit_s_ = time_limit_s;
+    t0_ = t0;
+    budgeted_ = node_limit > 0 || time_limit_s > 0.0;
+    stopped_ = false;
+  }
+  bool stopped() const { return stopped_; }
+
   int n_components() const { return n_comp_; }
   std::int64_t nodes() const { return nodes_; }
   std::int64_t eigen_solves() const { return eigen_solves_ + certificates_; }
@@ -160,6 +171,22 @@ class ExactSearch {
     return s;
   }
   double best_lambda() const { return best_lambda_; }
+
+  /// An upper bound on lambda_min(L + C Psi_S) over every k-set S: Weyl's inequality for the rank-k positive
+  /// semidefinite update C Psi_S gives lambda_1(L + C Psi_S) <= lambda_{k+1}(L) (k < N), and the Rayleigh quotient
+  /// of the all-ones vector gives <= C k / N (L's rows sum to zero). With a relative slack 1e-9 for the eigen-solve.
+  double lambda_upper_bound(int k) {
+    double ub = c_ * k / n_;
+    if (k < n_ && n_ > 1) {
+      ++eigen_solves_;
+      Eigen::MatrixXd m(n_, n_);
+      for (int i = 0; i < n_; ++i)
+        for (int j = 0; j < n_; ++j) m(i, j) = a_[idx(i, j)];
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m, Eigen::EigenvaluesOnly);
+      ub = std::min(ub, es.eigenvalues()(k));
+    }
+    return ub * (1.0 + 1e-9) + 1e-12;
+  }
 
   /// lambda_min(L + C Psi_S) by the symmetric eigen-solver (the reference; used as a fallback only).
   double lambda_of(const std::vector<std::uint8_t>& s) {
@@ -411,6 +438,12 @@ class ExactSearch {
     return true;
   }
 
+  bool over_budget() const {
+    if (node_limit_ > 0 && nodes_ > node_limit_) return true;
+    return time_limit_s_ > 0.0 && (nodes_ & 255) == 0 &&
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count() > time_limit_s_;
+  }
+
   // The same conditions for T_0 = L - t I with k pins to place.
   bool root_viable(int k) const {
     const double* d0 = diag(0);
@@ -428,6 +461,13 @@ class ExactSearch {
   // k-sets are met in lexicographic order of their agent lists.
   void dfs(int i, int used) {
     ++nodes_;
+    if (budgeted_) [[unlikely]] {
+      if (stopped_ || over_budget()) {
+        stopped_ = true;
+        cut_ = -1;  // unwinds the whole search, as after a first feasible set
+        return;
+      }
+    }
     if (i == n_) {
       leaf();
       return;
@@ -476,12 +516,26 @@ class ExactSearch {
   bool found_ = false, first_only_ = false;
   int cut_ = 0;
   std::int64_t nodes_ = 0, eigen_solves_ = 0, certificates_ = 0;
+  std::int64_t node_limit_ = 0;
+  double time_limit_s_ = 0.0;
+  std::chrono::steady_clock::time_point t0_{};
+  bool budgeted_ = false, stopped_ = false;
 };
 
 }  // namespace
 
-ExactSolver::ExactSolver(const RateParams& params, int max_agents) : Solver(params), max_agents_(max_agents) {
+void ExactBudget::validate() const {
+  if (node_limit < 0)
+    throw std::invalid_argument("ExactBudget.node_limit: expected >= 0 (0 = no limit), got " + std::to_string(node_limit));
+  if (!(time_limit_s >= 0.0) || !std::isfinite(time_limit_s))
+    throw std::invalid_argument("ExactBudget.time_limit_s: expected a finite value >= 0 (0 = no limit), got " +
+                                std::to_string(time_limit_s));
+}
+
+ExactSolver::ExactSolver(const RateParams& params, int max_agents, const ExactBudget& budget)
+    : Solver(params), max_agents_(max_agents), budget_(budget) {
   params_ = RateParams(params.control_gain, params.pinning_gain, params.rho_star);  // validates
+  budget_.validate();
   if (max_agents < 1 || max_agents > 64)
     throw std::invalid_argument("ExactSolver: max_agents = " + std::to_string(max_agents) + ": expected 1..64");
 }
@@ -541,9 +595,15 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   if (!storage) storage = std::make_unique<ExactSearch>();
   ExactSearch& search = *storage;
   search.reset(g, params_);
+  search.set_budget(budget_.node_limit, budget_.time_limit_s, t0);
   PinningResult r;
   bool solved = false;
   const int k_lb = search.cardinality_lower_bound();
+  int proven_lb = k_lb;  // every size below it is refuted
+  // The smallest feasible set known so far (from the hint or a first-feasible search): the answer of a search that
+  // runs out of budget before its own optimum is found.
+  thread_local std::vector<std::uint8_t> known;
+  int known_k = -1;
   std::int64_t extra_evals = 0;
   if (hint && (!hint->priority.empty() || !hint->incumbent.empty())) {
     // Warm start. An upper bound k_ub on k* comes from the incumbent (if the solver's own test finds it feasible)
@@ -556,7 +616,10 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     int k_ub = -1;
     if (!hint->incumbent.empty()) {
       ++extra_evals;
-      if (search.feasible(inc.data())) k_ub = static_cast<int>(hint->incumbent.size());
+      if (search.feasible(inc.data())) {
+        k_ub = static_cast<int>(hint->incumbent.size());
+        known = inc;
+      }
     }
     if (k_ub < 0 && !hint->priority.empty()) {
       // Shortest feasible prefix of the priority order (unlisted agents after it, in increasing id), by
@@ -579,22 +642,52 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
           (prefix_feasible(mid) ? hi : lo) = mid;
         }
         k_ub = hi;
+        known.resize(static_cast<std::size_t>(n));
+        for (int q = 0; q < n; ++q) known[order[q]] = q < hi;
       }
     }
     if (k_ub >= 0) {
+      known_k = k_ub;
       int k = k_ub - 1;
-      while (k >= k_lb && search.run_first(k)) k_ub = k--;
-      solved = search.run(k_ub);
+      while (k >= k_lb && search.run_first(k)) {
+        k_ub = k--;
+        known = search.best_mask();
+        known_k = k_ub;
+      }
+      if (!search.stopped()) {
+        proven_lb = std::max(proven_lb, k + 1);  // size k refuted (or k < k_lb)
+        solved = search.run(k_ub);
+      }
       // A feasible k_ub-set exists, so the exact search at k_ub succeeds; if rounding at the feasibility boundary
       // ever made it disagree, the unhinted path below decides.
     }
   }
-  for (int k = k_lb; k <= n && !solved; ++k) solved = search.run(k);
-  if (solved) {
+  for (int k = k_lb; k <= n && !solved && !search.stopped(); ++k) {
+    solved = search.run(k);
+    if (!solved && !search.stopped()) proven_lb = std::max(proven_lb, k + 1);
+  }
+  if (solved) {  // a feasible set of size k* (proven: every smaller size is refuted)
     r.pinning = search.best_set();
     r.lambda_min = search.best_lambda();
     r.feasible = true;
-    r.optimal = true;
+    r.optimal = !search.stopped();
+  } else if (search.stopped()) {
+    // Out of budget before a feasible set of the current size was found: the smallest known feasible set, else the
+    // degree heuristic's (feasible whenever any set is).
+    if (known_k >= 0) {
+      r.pinning.clear();
+      for (int i = 0; i < n; ++i)
+        if (known[i]) r.pinning.push_back(i);
+      r.lambda_min = search.lambda_of(known);
+      r.feasible = true;
+    } else {
+      const PinningResult d = DegreeSolver(params_).solve(g);
+      r.pinning = d.pinning;
+      r.lambda_min = d.lambda_min;
+      r.feasible = d.feasible;
+      extra_evals += d.evaluations;
+    }
+    r.optimal = false;
   } else {
     // Even pinning every agent misses rho* (lambda_min(L + C I) = C < mu*): report the best achievable rate.
     r.pinning.resize(n);
@@ -602,6 +695,14 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     r.lambda_min = search.lambda_of(std::vector<std::uint8_t>(n, 1));
     r.feasible = false;
     r.optimal = false;
+  }
+  r.stopped = search.stopped();
+  if (r.optimal || !r.feasible) {
+    r.cardinality_lower_bound = r.feasible ? static_cast<int>(r.pinning.size()) : n + 1;
+    r.lambda_upper_bound = r.lambda_min;
+  } else {
+    r.cardinality_lower_bound = std::min(proven_lb, static_cast<int>(r.pinning.size()));
+    r.lambda_upper_bound = std::max(r.lambda_min, search.lambda_upper_bound(static_cast<int>(r.pinning.size())));
   }
   r.cardinality = static_cast<int>(r.pinning.size());
   r.rate = params_.control_gain * r.lambda_min;

@@ -97,6 +97,15 @@ TEST(GeneratorConfig, RefusesBadSettings) {
   expect_refused(j, "n_topologies", "1..");
 
   j = small_config();
+  j["exact_node_limit"] = -5;
+  expect_refused(j, "exact_node_limit", ">= 0");
+  j.erase("exact_node_limit");
+
+  j = small_config(65);
+  j["labeler"] = "exact";
+  expect_refused(j, "labeler", "N <= 64");
+
+  j = small_config();
   j["labeler"] = "oracle";
   expect_refused(j, "labeler", "\"exact\", \"ga\" or \"auto\"");
 

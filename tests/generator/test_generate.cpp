@@ -42,6 +42,47 @@ TEST(ChunkGenerator, BitIdenticalForAnyThreadCountAndSplit) {
   EXPECT_TRUE(same_rows(one, a));
 }
 
+TEST(ChunkGenerator, ExactLabellerBeyondTwentyFourAgentsWithANodeBudget) {
+  // N = 30 labelled exact; a node budget leaves some labels unproven (optimal = 0) but every label is feasible and
+  // none is smaller than the proven optimum; the data is the same whatever the thread count.
+  auto j = test::small_config(30, 2, 2, 4);
+  j["labeler"] = "exact";
+  j["exact_node_limit"] = 300;
+  const GeneratorConfig c = parse_config(j, "c");
+  EXPECT_EQ(c.exact_node_limit, 300);
+  EXPECT_EQ(parse_config(c.to_json(), "canonical").canonical_json(), c.canonical_json());
+  generator::ChunkGenerator g(c);
+  dataset::Rows one, two;
+  g.generate(0, 2, one, 1);
+  g.generate(0, 2, two, 2);
+  EXPECT_TRUE(same_rows(one, two));
+  const pinning::ExactSolver exact(c.rate);
+  int proven = 0, unproven = 0;
+  const std::size_t m = pinning::laplacian_vector_size(30);
+  std::vector<double> lap(m);
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    for (std::size_t q = 0; q < m; ++q) lap[q] = one.laplacian[i * m + q];
+    const pinning::Graph gi = pinning::graph_from_laplacian_vector(lap.data(), m);
+    const auto opt = exact.solve(gi);
+    EXPECT_GE(one.rate[i], c.rate.rho_star * (1.0 - 1e-9));
+    EXPECT_GE(static_cast<int>(one.cardinality[i]), opt.cardinality);
+    if (one.optimal[i]) {
+      ++proven;
+      EXPECT_EQ(static_cast<int>(one.cardinality[i]), opt.cardinality);
+    } else {
+      ++unproven;
+    }
+  }
+  EXPECT_GT(unproven, 0);
+  // Without a budget every label is proven, and the key is absent from the canonical form.
+  j.erase("exact_node_limit");
+  const GeneratorConfig full = parse_config(j, "c");
+  EXPECT_EQ(full.to_json().count("exact_node_limit"), 0u);
+  dataset::Rows all;
+  generator::ChunkGenerator(full).generate(0, 2, all, 1);
+  for (std::size_t i = 0; i < all.size(); ++i) EXPECT_EQ(all.optimal[i], 1);
+}
+
 TEST(ChunkGenerator, MatchesIndependentReference) {
   // Reference: the pinning core's topology and disruption functions called directly with the documented stream
   // (derive_seed(seed, {t})), and labels from the brute-force reference solver (all 2^N subsets, eigenvalues).

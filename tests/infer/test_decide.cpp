@@ -210,6 +210,28 @@ TEST(GuidedExactDecoding, EqualsTheExactSolverOnRandomGraphsIncludingDisconnecte
   }
 }
 
+TEST(GuidedExactDecoding, BeyondTwentyFourAgents) {
+  // N = 30 (degraded WS paths, the scale dataset's distribution): the guided search reaches the solver's optimum.
+  const int n = 30;
+  const Model model = test::random_model(n, {16}, 31);
+  DecideOptions o;
+  o.decoding = Decoding::guided_exact;
+  Decider dec(model, o);
+  const pinning::ExactSolver exact(model.decision());
+  pinning::Rng rng(3030);
+  for (int t = 0; t < 3; ++t) {
+    const auto base = pinning::connected_watts_strogatz(n, 4, 0.2, rng);
+    const auto path = pinning::disruption_sequence(base, rng, false);
+    for (std::size_t k = 0; k < path.size(); k += 4) {
+      const Decision& d = dec.decide(path[k]);
+      const auto r = exact.solve(path[k]);
+      ASSERT_EQ(d.pinning, r.pinning) << pinning::graph_to_json(path[k]);
+      EXPECT_TRUE(d.certified);
+      EXPECT_NEAR(d.rate, r.rate, 1e-12 * std::max(1.0, r.rate));
+    }
+  }
+}
+
 TEST(GuidedExactDecoding, VectorAndBatchPathsAgreeWithTheGraphPath) {
   const int n = 10;
   const Model model = test::random_model(n, {24}, 31);

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -12,6 +13,7 @@
 
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/random.hpp"
+#include "pdma/pinning/solver.hpp"
 #include "pdma/pinning/topology.hpp"
 
 namespace {
@@ -73,7 +75,11 @@ TEST(Cli, DecideJsonOnThePaperGraph) {
   EXPECT_EQ(j.at("optimal"), true);
   EXPECT_EQ(j.at("solver"), "exact");
   EXPECT_GE(j.at("elapsed_us").get<double>(), 0.0);
-  EXPECT_EQ(j.size(), 8u);
+  // Proven: the bounds close on the answer.
+  EXPECT_EQ(j.at("cardinality_lower_bound"), 4);
+  EXPECT_EQ(j.at("lambda_upper_bound"), j.at("lambda_min"));
+  EXPECT_EQ(j.at("stopped"), false);
+  EXPECT_EQ(j.size(), 11u);
 }
 
 TEST(Cli, DecideTextAndOtherSolvers) {
@@ -124,9 +130,38 @@ TEST(Cli, DecideRefusesBadInput) {
   expect_input_error(run_pdma("decide" + ga + " --set 2,2"), "listed twice");
   expect_input_error(run_pdma("decide"), "--graph");
   expect_input_error(run_pdma("decide" + ga + " --bogus"), "--bogus");
+  expect_input_error(run_pdma("decide" + ga + " --time-limit -1"), "--time-limit");
+  expect_input_error(run_pdma("decide" + ga + " --time-limit inf"), "--time-limit");
+}
+
+TEST(Cli, DecideExactBeyondTwentyFourAgentsAndUnderATimeLimit) {
   pdma::pinning::Rng rng(1);
-  const std::string big = write_tmp("big.json", pdma::pinning::graph_to_json(pdma::pinning::watts_strogatz(30, 4, 0.2, rng)));
-  expect_input_error(run_pdma("decide --graph " + big), "use --solver ga");
+  const auto g30 = pdma::pinning::connected_watts_strogatz(30, 4, 0.2, rng);
+  const std::string big = write_tmp("big.json", pdma::pinning::graph_to_json(g30));
+  const CliRun r = run_pdma("decide --graph " + big + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto e = pdma::pinning::ExactSolver().solve(g30);
+  std::vector<int> ids;
+  for (int p : e.pinning) ids.push_back(p + 1);
+  EXPECT_EQ(j.at("pinning"), nlohmann::json(ids));
+  EXPECT_EQ(j.at("optimal"), true);
+  EXPECT_EQ(j.at("stopped"), false);
+  // N = 64 under a 10 ms limit: a feasible set with bounds that contain it.
+  const auto g64 = pdma::pinning::connected_watts_strogatz(64, 4, 0.2, rng);
+  const std::string huge = write_tmp("huge.json", pdma::pinning::graph_to_json(g64));
+  const CliRun t = run_pdma("decide --graph " + huge + " --json --time-limit 0.01");
+  ASSERT_EQ(t.code, 0) << t.err;
+  const auto k = nlohmann::json::parse(t.out);
+  EXPECT_EQ(k.at("feasible"), true);
+  EXPECT_LE(k.at("cardinality_lower_bound").get<int>(), k.at("cardinality").get<int>());
+  EXPECT_GE(k.at("lambda_upper_bound").get<double>(), k.at("lambda_min").get<double>());
+  EXPECT_EQ(k.at("optimal").get<bool>(), !k.at("stopped").get<bool>());
+  const CliRun text = run_pdma("decide --graph " + huge + " --time-limit 0.01");
+  ASSERT_EQ(text.code, 0) << text.err;
+  if (k.at("stopped").get<bool>()) {
+    EXPECT_NE(text.out.find("time limit reached: k* >= "), std::string::npos) << text.out;
+  }
 }
 
 TEST(Cli, TopologyWsWritesTheLibrarysGraph) {

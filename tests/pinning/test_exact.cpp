@@ -207,3 +207,93 @@ TEST(Exact, PaperDisruptedGraphsAreTheNamedLinkRemovals) {
   ga.remove_edge(0, 6);  // {DG1, DG7}
   EXPECT_EQ(ga, read_graph_file(dir + "paper-gc.json"));
 }
+
+namespace {
+
+// The bounds a budgeted result reports hold the unbudgeted optimum `opt`: lower bound <= k* <= cardinality; at
+// cardinality k*, returned lambda <= lambda* <= lambda_upper_bound; the returned set is feasible and its lambda_min
+// is the eigen-solver's; an optimal result is the unbudgeted one.
+void expect_sound(const Graph& g, const RateParams& p, const PinningResult& b, const PinningResult& opt,
+                  const std::string& what) {
+  ASSERT_EQ(b.feasible, opt.feasible) << what;
+  if (!opt.feasible) return;
+  EXPECT_EQ(b.cardinality, static_cast<int>(b.pinning.size())) << what;
+  EXPECT_NEAR(b.lambda_min, lambda_min(g, b.pinning, p.pinning_gain), 1e-10) << what;
+  EXPECT_GE(b.lambda_min, p.mu_star() * (1.0 - 1e-12)) << what;
+  EXPECT_LE(b.cardinality_lower_bound, opt.cardinality) << what;
+  EXPECT_GE(b.cardinality, opt.cardinality) << what;
+  EXPECT_GE(b.lambda_upper_bound, b.lambda_min) << what;
+  if (b.cardinality == opt.cardinality) {
+    EXPECT_LE(b.lambda_min, opt.lambda_min * (1.0 + 1e-12)) << what;
+    EXPECT_GE(b.lambda_upper_bound, opt.lambda_min) << what;
+  }
+  if (b.optimal) {
+    EXPECT_FALSE(b.stopped) << what;
+    EXPECT_EQ(b.pinning, opt.pinning) << what;
+    EXPECT_EQ(b.lambda_min, opt.lambda_min) << what;
+    EXPECT_EQ(b.cardinality_lower_bound, b.cardinality) << what;
+  } else {
+    EXPECT_TRUE(b.stopped) << what;
+  }
+}
+
+}  // namespace
+
+TEST(ExactBudget, BudgetedRunsReportSoundBounds) {
+  int stopped = 0, stopped_after_k = 0;
+  for (std::uint64_t i = 0; i < 60; ++i) {
+    const test::RandomCase c = test::random_case(5000 + i, 16);
+    const PinningResult opt = ExactSolver(c.params).solve(c.g);
+    EXPECT_TRUE(opt.optimal || !opt.feasible);
+    EXPECT_FALSE(opt.stopped);
+    for (std::int64_t limit : {1, 3, 10, 40, 200, 2000}) {
+      ExactBudget budget;
+      budget.node_limit = limit;
+      const std::string what = c.family + " case " + std::to_string(i) + " node_limit " + std::to_string(limit) +
+                               ": " + graph_to_json(c.g);
+      const PinningResult b = ExactSolver(c.params, 64, budget).solve(c.g);
+      expect_sound(c.g, c.params, b, opt, what);
+      stopped += b.stopped;
+      stopped_after_k += b.stopped && b.cardinality_lower_bound == b.cardinality;
+      // The same budget gives the same result (node budgets are deterministic).
+      const PinningResult again = ExactSolver(c.params, 64, budget).solve(c.g);
+      EXPECT_EQ(again.pinning, b.pinning) << what;
+      EXPECT_EQ(again.lambda_min, b.lambda_min) << what;
+      // With a warm start the bounds hold as well.
+      ExactHint h;
+      h.incumbent = opt.feasible ? opt.pinning : PinSet{};
+      for (int q = c.g.n_agents() - 1; q >= 0; --q) h.priority.push_back(q);
+      expect_sound(c.g, c.params, ExactSolver(c.params, 64, budget).solve(c.g, h), opt, what + " (hinted)");
+    }
+  }
+  EXPECT_GT(stopped, 60);           // the budgets do bind
+  EXPECT_GT(stopped_after_k, 10);   // and some stop with k* proven but lambda_min open
+}
+
+TEST(ExactBudget, TimeLimitStopsALargeSearchWithAFeasibleSet) {
+  Rng rng(2027);
+  const Graph g = connected_watts_strogatz(60, 4, 0.2, rng);
+  ExactBudget budget;
+  budget.time_limit_s = 0.01;
+  const PinningResult r = ExactSolver({}, 64, budget).solve(g);
+  EXPECT_TRUE(r.feasible);
+  EXPECT_LT(r.elapsed_s, 5.0);
+  EXPECT_NEAR(r.lambda_min, lambda_min(g, r.pinning, 1.0), 1e-10);
+  EXPECT_LE(r.cardinality_lower_bound, r.cardinality);
+  EXPECT_GE(r.cardinality_lower_bound, 1);
+  EXPECT_GE(r.lambda_upper_bound, r.lambda_min);
+  if (!r.optimal) {
+    EXPECT_TRUE(r.stopped);
+  }
+}
+
+TEST(ExactBudget, BadBudgetsThrow) {
+  ExactBudget b;
+  b.node_limit = -1;
+  EXPECT_THROW(ExactSolver({}, 64, b), std::invalid_argument);
+  b = {};
+  b.time_limit_s = -0.5;
+  EXPECT_THROW(ExactSolver({}, 64, b), std::invalid_argument);
+  b.time_limit_s = std::nan("");
+  EXPECT_THROW(ExactSolver({}, 64, b), std::invalid_argument);
+}

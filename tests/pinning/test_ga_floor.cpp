@@ -3,6 +3,10 @@
 // (floors: 99% same cardinality, 98% same set).
 #include <gtest/gtest.h>
 
+#include <string>
+#include <utility>
+#include <vector>
+
 #include "pdma/pinning/solver.hpp"
 #include "test_util.hpp"
 
@@ -43,6 +47,38 @@ TEST(ExactVsBruteForce, LargerDegradedWsGraphs) {
     ASSERT_NEAR(e.lambda_min, b.lambda_min, 1e-10) << what;
     ASSERT_EQ(e.pinning, b.pinning) << what;
   }
+}
+
+TEST(ExactVsBruteForce, SixteenAgentsRandomAndSymmetricGraphs) {
+  // N = 16, the brute force's limit: degraded WS and Erdos-Renyi draws, and graphs whose symmetries make many
+  // k*-sets tie exactly (a ring lattice, two disjoint 8-cycles), under two gain settings.
+  std::vector<std::pair<Graph, std::string>> cases;
+  for (std::uint64_t i = 0; i < 3; ++i) {
+    Rng rng(derive_seed(161616, {i}));
+    const Graph base = connected_watts_strogatz(16, 4, 0.2 + 0.2 * static_cast<double>(i), rng);
+    const auto seq = disruption_sequence(base, rng, true);
+    cases.emplace_back(seq[rng.uniform_int(seq.size())], "degraded WS " + std::to_string(i));
+    cases.emplace_back(erdos_renyi(16, 0.25, rng), "ER " + std::to_string(i));
+  }
+  {
+    Rng rng(1);
+    cases.emplace_back(watts_strogatz(16, 4, 0.0, rng), "ring lattice k=4");
+    Graph g(16);
+    for (int base : {0, 8})
+      for (int u = 0; u < 8; ++u) g.add_edge(base + u, base + (u + 1) % 8);
+    cases.emplace_back(g, "2 x C8");
+  }
+  for (const auto& [g, what] : cases)
+    for (const RateParams& p : {RateParams(), RateParams(30.0, 2.0, 15.0)}) {
+      const PinningResult e = ExactSolver(p).solve(g);
+      const PinningResult b = brute_force_solve(g, p);
+      const std::string w = what + " C=" + std::to_string(p.pinning_gain) + ": " + graph_to_json(g);
+      ASSERT_EQ(e.feasible, b.feasible) << w;
+      EXPECT_EQ(e.cardinality, b.cardinality) << w;
+      EXPECT_NEAR(e.lambda_min, b.lambda_min, 1e-10) << w;
+      EXPECT_EQ(e.pinning, b.pinning) << w;
+      EXPECT_EQ(e.optimal, b.optimal) << w;
+    }
 }
 
 TEST(GaVsExact, ThousandDegradedWsGraphs) {

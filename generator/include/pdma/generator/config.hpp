@@ -40,6 +40,9 @@ struct GeneratorConfig {
   bool include_disconnected = false;    ///< keep the first disconnected graph of each disruption path
   Labeler labeler = Labeler::automatic;
   pinning::GaSettings ga;               ///< GA settings (labeler ga; `ga.seed` is replaced by `seed`)
+  /// Exact labeller: search nodes per sample, 0 = run to proof. When it runs out the label is the best set found
+  /// (optimal column 0); deterministic, so the data stays the same whatever the thread count.
+  std::int64_t exact_node_limit = 0;
   pinning::RateParams rate;             ///< Gc, C, rho*
   std::uint64_t seed = 1;               ///< run seed: topology t draws from derive_seed(seed, {t})
   int chunk_size = 1000;                ///< base topologies per chunk (the unit of writing, resuming, sharding)

@@ -24,7 +24,7 @@ enum class Decoding {
   raw,           ///< threshold only: for evaluation; may miss rho*
   guided_exact,  ///< the exact solver (pinning::ExactSolver) warm-started with the scores (branching priority) and
                  ///< the add/drop set (incumbent): the optimum of (33)-(34), identical to the unhinted solver's;
-                 ///< N <= 24. Allocates one PinSet per decision (inside pinning::ExactSolver::solve).
+                 ///< any N <= 64 (run to proof). Allocates one PinSet per decision (inside pinning::ExactSolver::solve).
 };
 
 /// Settings of a Decider (validated in its constructor; std::invalid_argument names the field).

@@ -37,6 +37,14 @@ struct PinningResult {
   double rate = 0.0;              ///< Gc * lambda_min
   bool feasible = false;          ///< rate >= rho*; when false, `pinning` is the best achievable (e.g. all agents)
   bool optimal = false;           ///< proven optimal for (33)-(34) under the tie rule
+  /// Exact solver: a proven lower bound on k* (= cardinality when optimal; N + 1 when no set is feasible).
+  /// 0 from the other solvers (no bound).
+  int cardinality_lower_bound = 0;
+  /// Exact solver: a proven upper bound on lambda_min(L + C Psi_S) over every set S of `cardinality` pins
+  /// (= lambda_min when optimal), so lambda_upper_bound - lambda_min bounds the gap to the best set of that size.
+  /// 0 from the other solvers.
+  double lambda_upper_bound = 0.0;
+  bool stopped = false;           ///< exact solver: its budget (ExactBudget) ran out before the proof
   std::int64_t evaluations = 0;   ///< Cholesky / eigen evaluations spent
   double elapsed_s = 0.0;         ///< wall time of solve()
   std::vector<GenerationLog> log; ///< per-generation log (GA only; empty otherwise)
@@ -74,11 +82,23 @@ struct ExactHint {
   static ExactHint from_scores(const std::vector<double>& scores);
 };
 
+/// An optional budget for ExactSolver (validated in its constructor; std::invalid_argument names the field). When
+/// it runs out, solve() returns the best set found so far with optimal = false, stopped = true and proven bounds
+/// (PinningResult::cardinality_lower_bound, lambda_upper_bound). Zero = no limit: the search runs to proof.
+struct ExactBudget {
+  std::int64_t node_limit = 0;  ///< search nodes per solve (deterministic: same graph, same result)
+  double time_limit_s = 0.0;    ///< wall seconds per solve (the result then depends on the machine's speed)
+  /// Throws std::invalid_argument naming the field when a value is out of range.
+  void validate() const;
+};
+
 /// Exact solver: proven optimal (k*, then max lambda_min; ties within 1e-12 relative go to the lexicographically
-/// smallest agent list). Practical up to N = 20; throws std::invalid_argument above `max_agents`.
+/// smallest agent list) unless an ExactBudget runs out. Any N <= 64 (the search is exponential in the worst case;
+/// docs/pinning.md gives measured times); throws std::invalid_argument above `max_agents`.
 class ExactSolver final : public Solver {
  public:
-  explicit ExactSolver(const RateParams& params = {}, int max_agents = 24);
+  explicit ExactSolver(const RateParams& params = {}, int max_agents = 64, const ExactBudget& budget = {});
+  const ExactBudget& budget() const noexcept { return budget_; }
   SolverKind kind() const noexcept override { return SolverKind::exact; }
   PinningResult solve(const Graph& g, std::uint64_t stream = 0) const override;
   /// The same result as solve(g), reached with a warm start (see ExactHint). Throws std::invalid_argument when the
@@ -88,6 +108,7 @@ class ExactSolver final : public Solver {
  private:
   PinningResult solve_impl(const Graph& g, const ExactHint* hint) const;
   int max_agents_;
+  ExactBudget budget_;
 };
 
 /// GA settings (validated in the constructor).
