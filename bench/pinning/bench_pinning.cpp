@@ -4,6 +4,7 @@
 // Each benchmark cycles through a fixed, seeded set of graphs; "per graph" = iteration time.
 // Run:  bench_pinning --benchmark_filter='Exact|Brute|/10$' --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //       bench_pinning --benchmark_filter='(Ga|Greedy|Degree)/(30|100)$' --benchmark_min_time=0.01   (one pass each)
+//       bench_pinning --benchmark_filter='BM_GaVsExact/(10|20|30)/300'   (GA against exact along disruption paths)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -177,6 +178,67 @@ void BM_Degree(benchmark::State& state) {
   run_solver(state, DegreeSolver(), n, n <= 10 ? 1000 : (n <= 30 ? 5 : 2), n <= 20);
 }
 BENCHMARK(BM_Degree)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMicrosecond);
+
+// Degraded WS(n, 4, 0.2) graphs along whole disruption paths (connected members): the generator's distribution. Base
+// topologies from seed derive_seed(2027, {n, t}), t = 0, 1, ..., every graph of each path, until `count` graphs.
+std::vector<Graph> path_graphs(int n, int count) {
+  std::vector<Graph> v;
+  for (std::uint64_t t = 0; static_cast<int>(v.size()) < count; ++t) {
+    Rng rng(derive_seed(2027, {static_cast<std::uint64_t>(n), t}));
+    const Graph base = connected_watts_strogatz(n, 4, 0.2, rng);
+    for (auto& g : disruption_sequence(base, rng, false)) v.push_back(std::move(g));
+  }
+  v.resize(static_cast<std::size_t>(count));
+  return v;
+}
+
+double median(std::vector<double> t) {
+  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+  return t[t.size() / 2];
+}
+
+// The GA (default GaSettings, stream = graph index) against the exact solver on the same range(1) path graphs of
+// N = range(0), one pass (one iteration, one thread): share of graphs where the GA pins more DGs, mean and worst
+// lambda_min ratio GA / exact at equal cardinality, per-graph median thread CPU time of each and their ratio.
+//   bench_pinning --benchmark_filter='BM_GaVsExact/(10|20|30)/300'
+void BM_GaVsExact(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto gs = path_graphs(n, static_cast<int>(state.range(1)));
+  const ExactSolver exact;
+  const GaSolver ga({}, GaSettings{});
+  double more = 0, equal = 0, ratio_sum = 0, ratio_min = 1, k_sum = 0;
+  std::vector<double> te, tg;
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < gs.size(); ++i) {
+      double t0 = thread_cpu_us();
+      const PinningResult e = exact.solve(gs[i]);
+      te.push_back(thread_cpu_us() - t0);
+      t0 = thread_cpu_us();
+      const PinningResult g = ga.solve(gs[i], i);
+      tg.push_back(thread_cpu_us() - t0);
+      k_sum += e.cardinality;
+      more += g.cardinality > e.cardinality;
+      if (g.cardinality == e.cardinality) {
+        const double r = g.lambda_min / e.lambda_min;
+        ratio_sum += r;
+        ratio_min = std::min(ratio_min, r);
+        equal += 1;
+      }
+    }
+  }
+  const double count = static_cast<double>(gs.size());
+  state.counters["graphs"] = count;
+  state.counters["kstar_mean"] = k_sum / count;
+  state.counters["ga_more_pins_pct"] = 100.0 * more / count;
+  state.counters["lambda_ratio_mean_equal_k"] = equal > 0 ? ratio_sum / equal : 0.0;
+  state.counters["lambda_ratio_worst_equal_k"] = equal > 0 ? ratio_min : 0.0;
+  state.counters["exact_median_cpu_ms"] = median(te) * 1e-3;
+  state.counters["exact_max_cpu_ms"] = *std::max_element(te.begin(), te.end()) * 1e-3;
+  state.counters["ga_median_cpu_ms"] = median(tg) * 1e-3;
+  state.counters["time_ratio_ga_over_exact"] = median(tg) / median(te);
+}
+BENCHMARK(BM_GaVsExact)->Args({10, 300})->Args({20, 300})->Args({30, 300})->Args({40, 300})->Args({40, 30})
+    ->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 

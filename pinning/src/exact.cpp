@@ -16,6 +16,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -23,17 +24,18 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "pdma/pinning/detail/ldlt.hpp"
-#include "pdma/pinning/solver.hpp"
-
 // No auto-vectorisation in this file. Its loops run over the trailing agents of a row (1-19 at N <= 20, ~3 on
 // average at N = 10), and GCC's -O3 vectorised versions (alias checks, peeling, epilogue) cost more than they save:
 // callgrind on the 1,000 N = 10 benchmark graphs counted 136.0 M instructions vectorised, 109.8 M without (Release,
-// -fPIC as the library is built; docs/performance.md). Floating-point results are unchanged (no reassociation
-// either way).
+// -fPIC as the library is built; docs/performance.md). Set before the kernels of detail/ldlt.hpp are included, so
+// their copies here (the leaf's LDL^T solve, the polish) are compiled the same way. Floating-point results are
+// unchanged (no reassociation either way).
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC optimize("no-tree-vectorize")
 #endif
+
+#include "pdma/pinning/detail/ldlt.hpp"
+#include "pdma/pinning/solver.hpp"
 
 namespace pdma::pinning {
 
@@ -103,8 +105,8 @@ class ExactSearch {
     node_limit_ = node_limit;
     time_limit_s_ = time_limit_s;
     t0_ = t0;
-    budgeted_ = node_limit > 0 || time_limit_s > 0.0;
     stopped_ = false;
+    next_check_ = node_limit > 0 || time_limit_s > 0.0 ? nodes_ + 1 : std::numeric_limits<std::int64_t>::max();
   }
   bool stopped() const { return stopped_; }
 
@@ -375,7 +377,7 @@ class ExactSearch {
   // tie tolerance (sets are met in lexicographic order, so the earlier set wins ties). The threshold then becomes
   // a certified lower bound on lambda_min(S): the search keeps every set that could beat it by more than the
   // tolerance and decides near-ties here, at the leaves.
-  void leaf() {
+  [[gnu::noinline]] void leaf() {
     if (first_only_) {  // any feasible k-set settles the question: stop the whole search (cut_ < every depth)
       found_ = true;
       best_ = s_;
@@ -438,10 +440,23 @@ class ExactSearch {
     return true;
   }
 
-  bool over_budget() const {
-    if (node_limit_ > 0 && nodes_ > node_limit_) return true;
-    return time_limit_s_ > 0.0 && (nodes_ & 255) == 0 &&
-           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count() > time_limit_s_;
+  // Called when nodes_ reaches next_check_ (never without a budget): true, with the search unwinding (cut_ < every
+  // depth, as after a first feasible set), once the budget is spent; else schedules the next check.
+  [[gnu::noinline, gnu::cold]] bool out_of_budget() {
+    if (!stopped_) {
+      const bool nodes_out = node_limit_ > 0 && nodes_ > node_limit_;
+      const bool time_out = time_limit_s_ > 0.0 &&
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count() > time_limit_s_;
+      stopped_ = nodes_out || time_out;
+    }
+    if (stopped_) {
+      cut_ = -1;
+      return true;
+    }
+    // Next check: at the node limit, or in 256 nodes for the clock.
+    next_check_ = time_limit_s_ > 0.0 ? nodes_ + 256 : node_limit_ + 1;
+    if (node_limit_ > 0) next_check_ = std::min(next_check_, node_limit_ + 1);
+    return false;
   }
 
   // The same conditions for T_0 = L - t I with k pins to place.
@@ -461,12 +476,8 @@ class ExactSearch {
   // k-sets are met in lexicographic order of their agent lists.
   void dfs(int i, int used) {
     ++nodes_;
-    if (budgeted_) [[unlikely]] {
-      if (stopped_ || over_budget()) {
-        stopped_ = true;
-        cut_ = -1;  // unwinds the whole search, as after a first feasible set
-        return;
-      }
+    if (nodes_ >= next_check_) [[unlikely]] {
+      if (out_of_budget()) return;
     }
     if (i == n_) {
       leaf();
@@ -519,7 +530,8 @@ class ExactSearch {
   std::int64_t node_limit_ = 0;
   double time_limit_s_ = 0.0;
   std::chrono::steady_clock::time_point t0_{};
-  bool budgeted_ = false, stopped_ = false;
+  std::int64_t next_check_ = std::numeric_limits<std::int64_t>::max();  // nodes_ at which the budget is checked
+  bool stopped_ = false;
 };
 
 }  // namespace

@@ -184,6 +184,16 @@ TEST(Trainer, ModelFileRoundTripAndHistory) {
   EXPECT_GT(rep.certified_decision.p50, 0.0);
   EXPECT_FALSE(to_text(rep).empty());
   EXPECT_EQ(to_json(rep)["certified"]["samples"], data.size());
+  // Every label is proven: the report compares with the optimum; one unproven label makes it the labeller.
+  EXPECT_EQ(rep.labels_proven, data.size());
+  EXPECT_EQ(to_json(rep)["reference"], "optimum");
+  EXPECT_NE(to_text(rep).find("compared with the true optimum"), std::string::npos);
+  TrainingData partly = data;
+  partly.optimal[0] = 0;
+  const EvaluationReport rep2 = evaluate(back, partly, eo);
+  EXPECT_EQ(rep2.labels_proven, data.size() - 1);
+  EXPECT_EQ(to_json(rep2)["reference"], "labeller");
+  EXPECT_NE(to_text(rep2).find("against the labeller"), std::string::npos);
 }
 
 TEST(Evaluate, LabelMarginsAgreeWithABruteForceAndFindSymmetricTies) {

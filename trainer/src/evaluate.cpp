@@ -238,6 +238,7 @@ EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in
     acc_cert.add(c, label, data_in.cardinality[s], data_in.rate[s], n);
     if (margins && data_in.optimal[s])
       acc_margin.add(v, label, data_in.cardinality[s], same_set(r, label, n), same_set(c, label, n));
+    rep.labels_proven += data_in.optimal[s] != 0;
   }
   rep.raw = acc_raw.done();
   rep.certified = acc_cert.done();
@@ -314,10 +315,21 @@ EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in
   return rep;
 }
 
+namespace {
+
+// What the label columns are: the proven optimum when every evaluated label is proven, else the labeller's sets.
+const char* reference_name(const EvaluationReport& r) {
+  return r.raw.samples > 0 && r.labels_proven == r.raw.samples ? "optimum" : "labeller";
+}
+
+}  // namespace
+
 nlohmann::json to_json(const EvaluationReport& r) {
   return {{"model", r.model},
           {"dataset", r.dataset},
           {"n_agents", r.n_agents},
+          {"labels_proven", r.labels_proven},
+          {"reference", reference_name(r)},
           {"raw", metrics_json(r.raw)},
           {"certified", metrics_json(r.certified)},
           {"label_margins", margins_json(r.margins)},
@@ -334,7 +346,12 @@ std::string to_text(const EvaluationReport& r) {
   std::ostringstream o;
   char line[256];
   o << "model   " << r.model << "\ndataset " << r.dataset << " (N = " << r.n_agents << ", " << r.raw.samples
-    << " samples)\n\n";
+    << " samples)\n";
+  if (std::string(reference_name(r)) == "optimum")
+    o << "compared with the true optimum (all " << r.labels_proven << " labels proven optimal)\n\n";
+  else
+    o << "compared against the labeller (" << r.labels_proven << " of " << r.raw.samples
+      << " labels proven optimal): \"optimal\" below means as good as the label\n\n";
   o << "                         raw        certified\n";
   auto row = [&](const char* name, double a, double b) {
     std::snprintf(line, sizeof line, "  %-22s %8.4f   %8.4f\n", name, a, b);

@@ -75,6 +75,9 @@ struct Latency {
 struct EvaluationReport {
   int n_agents = 0;
   std::string model, dataset;
+  /// Evaluated samples whose label is proven optimal (the dataset's `optimal` column). When it is every sample the
+  /// metrics compare with the true optimum; otherwise they compare against the labeller ("reference" in to_json).
+  std::size_t labels_proven = 0;
   DecodingMetrics raw, certified;
   LabelMargins margins;
   Latency forward;                    ///< the network alone
