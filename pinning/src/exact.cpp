@@ -109,6 +109,8 @@ class ExactSearch {
     next_check_ = node_limit > 0 || time_limit_s > 0.0 ? nodes_ + 1 : std::numeric_limits<std::int64_t>::max();
   }
   bool stopped() const { return stopped_; }
+  /// Scratch for the caller: the smallest feasible set known while a budgeted search runs (storage reused).
+  std::vector<std::uint8_t>& known_set() { return known_; }
 
   int n_components() const { return n_comp_; }
   std::int64_t nodes() const { return nodes_; }
@@ -532,6 +534,7 @@ class ExactSearch {
   std::chrono::steady_clock::time_point t0_{};
   std::int64_t next_check_ = std::numeric_limits<std::int64_t>::max();  // nodes_ at which the budget is checked
   bool stopped_ = false;
+  std::vector<std::uint8_t> known_;
 };
 
 }  // namespace
@@ -614,7 +617,7 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   int proven_lb = k_lb;  // every size below it is refuted
   // The smallest feasible set known so far (from the hint or a first-feasible search): the answer of a search that
   // runs out of budget before its own optimum is found.
-  thread_local std::vector<std::uint8_t> known;
+  std::vector<std::uint8_t>& known = search.known_set();
   int known_k = -1;
   std::int64_t extra_evals = 0;
   if (hint && (!hint->priority.empty() || !hint->incumbent.empty())) {
