@@ -109,6 +109,9 @@ nlohmann::json stats_to_json(const dataset::DatasetReader& reader, const Dataset
                                    : nlohmann::json(s.topologies > 0 ? static_cast<double>(s.samples) / s.topologies : 0.0)},
           {"max_removed_links", removed ? nlohmann::json(s.max_removed_links) : nlohmann::json(nullptr)},
           {"optimal", reader.has_column("optimal") ? nlohmann::json(s.optimal) : nlohmann::json(nullptr)},
+          {"optimal_share", !reader.has_column("optimal") ? nlohmann::json(nullptr)
+                            : nlohmann::json(s.samples > 0 ? static_cast<double>(s.optimal) / static_cast<double>(s.samples)
+                                                           : 0.0)},
           {"feasible", s.feasible},
           {"rate", {{"min", s.rate_min}, {"mean", s.rate_mean}, {"max", s.rate_max}}},
           {"cardinality_histogram", hist},
