@@ -198,3 +198,31 @@ TEST(Scenario, RefusesScenariosThatDoNotFitTheCase) {
     EXPECT_NE(std::string(e.what()).find("policy.set"), std::string::npos) << e.what();
   }
 }
+
+TEST(Scenario, StabilityConstrainedPoliciesParseAndRoundTrip) {
+  const std::string head = R"({"format": "pdma-scenario", "version": 1, "duration": 1.0, "policy": )";
+  const ps::Scenario e = ps::parse_scenario_text(head + R"({"kind": "exact-stable", "min_damping": 2.5}})", "e.json");
+  EXPECT_EQ(e.policy.kind, ps::PolicyKind::exact_stable);
+  EXPECT_EQ(ps::to_string(e.policy.kind), "exact-stable");
+  EXPECT_DOUBLE_EQ(e.policy.min_damping, 2.5);
+  EXPECT_EQ(ps::parse_scenario_json(ps::to_json(e), "round-trip"), e);
+  const ps::Scenario d = ps::parse_scenario_text(
+      head + R"({"kind": "dnn", "model": "m.json", "stability_screen": true, "min_damping": 1}})", "d.json");
+  EXPECT_TRUE(d.policy.stability_screen);
+  EXPECT_DOUBLE_EQ(d.policy.min_damping, 1.0);
+  EXPECT_EQ(ps::parse_scenario_json(ps::to_json(d), "round-trip"), d);
+  // Defaults: no screen, margin 0.
+  const ps::Scenario x = ps::parse_scenario_text(head + R"({"kind": "exact-stable"}})", "x.json");
+  EXPECT_DOUBLE_EQ(x.policy.min_damping, 0.0);
+  // Bad margins and misplaced fields name the field.
+  for (const std::string& bad : {std::string(R"({"kind": "exact-stable", "min_damping": -1})"),
+                                 std::string(R"({"kind": "exact", "min_damping": 1})"),
+                                 std::string(R"({"kind": "exact-stable", "stability_screen": true})")}) {
+    try {
+      ps::parse_scenario_text(head + bad + "}", "b.json");
+      ADD_FAILURE() << bad;
+    } catch (const pdma::InputError& ex) {
+      EXPECT_NE(std::string(ex.what()).find("b.json: field 'policy."), std::string::npos) << ex.what();
+    }
+  }
+}

@@ -11,6 +11,8 @@
 #include "pdma/microgrid/model.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/solver.hpp"
+#include "pdma/core/error.hpp"
+#include "pdma/simulation/policy.hpp"
 #include "pdma/simulation/stable_pinning.hpp"
 
 namespace ps = pdma::simulation;
@@ -100,4 +102,26 @@ TEST(StablePinning, Mg38GbDecisionSkipsTheUnstableRateOptimalSet) {
   EXPECT_EQ(none.checked.size(), std::min<std::size_t>(40, ps::ordered_feasible_sets(gb, params).size()));
   o.min_damping = -1.0;
   EXPECT_THROW(ps::decide_stable(screen, gb, params, o), std::invalid_argument);
+}
+
+TEST(StablePinning, DnnScreenKeepsAStableSetAndReplacesAnUnstableOne) {
+  // The screened dnn decider on G^b: a stand-in network that returns the unstable Psi^b is overruled by the
+  // exact-stable search ({1,2,5,8,10}); one that returns the stable old set {1,2,6,9} is kept.
+  const pp::RateParams params;
+  const pm::Case c = mg38();
+  const pp::Graph gb = graph("paper-gb");
+  ps::PolicySpec spec;
+  spec.kind = ps::PolicyKind::dnn;
+  spec.stability_screen = true;
+  spec.min_damping = 1.0;
+  std::vector<int> ids(10);
+  for (int i = 0; i < 10; ++i) ids[static_cast<std::size_t>(i)] = i + 1;
+  auto unstable = ps::make_decider(spec, params, [](const pp::Graph&) { return pp::PinSet{1, 5, 6, 7, 9}; }, &c);
+  EXPECT_EQ(unstable->decide(gb, ids, 0), (pp::PinSet{0, 1, 4, 7, 9}));
+  auto stable = ps::make_decider(spec, params, [](const pp::Graph&) { return pp::PinSet{0, 1, 5, 8}; }, &c);
+  EXPECT_EQ(stable->decide(gb, ids, 0), (pp::PinSet{0, 1, 5, 8}));
+  // exact-stable needs the case.
+  spec.kind = ps::PolicyKind::exact_stable;
+  EXPECT_THROW(ps::make_decider(spec, params, {}, nullptr), pdma::InputError);
+  EXPECT_EQ(ps::make_decider(spec, params, {}, &c)->decide(gb, ids, 0), (pp::PinSet{0, 1, 4, 7, 9}));
 }
