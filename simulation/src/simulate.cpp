@@ -203,6 +203,12 @@ SimulateReport simulate(const SimulateOptions& opt) {
         throw InputError(opt.case_path.string() + ": the steady state of the power flow was not found (" +
                          op.equilibrium.message + ")");
       x0 = op.equilibrium.x;
+      log("steady state: scaled residual " + num(op.equilibrium.residual) + " (power-flow state " +
+          num(op.equilibrium.residual_initial) + ", " + std::to_string(op.equilibrium.iterations) + " Newton steps" +
+          (op.equilibrium.continuation_steps > 0
+               ? ", " + std::to_string(op.equilibrium.continuation_steps) + " pseudo-transient steps"
+               : std::string()) +
+          ")");
       break;
     case StartKind::zero: x0 = op.model->zero_state(); break;
     case StartKind::state_file: {
