@@ -542,8 +542,8 @@ Equilibrium newton(const Model& model, const Eigen::VectorXd& guess, const std::
       ff(a) = f(freei[static_cast<std::size_t>(a)]);
       for (int b = 0; b < nf; ++b) Jf(a, b) = J(freei[static_cast<std::size_t>(a)], freei[static_cast<std::size_t>(b)]);
     }
-    // Rows and columns equilibrated before the LU: the entries span ~1e9 (rN / L of short lines) down to ~1e-3
-    // (secondary-control rows), and unscaled partial pivoting loses the small rows' accuracy.
+    // Rows, then columns, scaled to unit largest entry before the LU (diagonal equilibration): the entries span
+    // ~1e9 (rN / L of short lines) down to ~1e-3 (secondary-control rows).
     Eigen::VectorXd rs(nf), cs(nf);
     for (int a = 0; a < nf; ++a) {
       const double m = Jf.row(a).cwiseAbs().maxCoeff();
