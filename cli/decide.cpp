@@ -10,6 +10,7 @@
 
 #include "command.hpp"
 #include "pdma/core/error.hpp"
+#include "pdma/core/format.hpp"
 #include "pdma/infer/decide.hpp"
 #include "pdma/infer/model.hpp"
 #include "pdma/pinning/solver.hpp"
@@ -79,13 +80,6 @@ std::string dg_list(const PinSet& s) {
   return out;
 }
 
-std::string fmt(double v, int digits) {
-  std::ostringstream o;
-  o.precision(digits);
-  o << v;
-  return o.str();
-}
-
 // The keys of `--json` shared by every answer (1-based pinning).
 nlohmann::json result_json(const PinningResult& r, const std::string& solver) {
   nlohmann::json j;
@@ -112,9 +106,11 @@ void run_model(const DecideOptions& o) {
                            checked_gain(o.rho_star, "--rho-star"));
     if (asked.control_gain != params.control_gain || asked.pinning_gain != params.pinning_gain ||
         asked.rho_star != params.rho_star)
-      throw pdma::InputError(o.model + ": field 'decision': the model decides for Gc = " + fmt(params.control_gain, 6) +
-                             ", C = " + fmt(params.pinning_gain, 6) + ", rho* = " + fmt(params.rho_star, 6) +
-                             "; the gains given on the command line differ (omit them with --model)");
+      throw pdma::InputError(
+          o.model + ": field 'decision': the model decides for Gc = " + pdma::format_general(params.control_gain, 6) +
+          ", C = " + pdma::format_general(params.pinning_gain, 6) +
+          ", rho* = " + pdma::format_general(params.rho_star, 6) +
+          "; the gains given on the command line differ (omit them with --model)");
   }
   const Graph g = read_graph_file(o.graph);
   if (g.n_agents() != model.n_agents())
@@ -151,24 +147,27 @@ void run_model(const DecideOptions& o) {
     return;
   }
   std::string scores;
-  for (std::size_t i = 0; i < d.scores.size(); ++i) scores += (i ? " " : "") + fmt(d.scores[i], 3);
+  for (std::size_t i = 0; i < d.scores.size(); ++i) scores += (i ? " " : "") + pdma::format_general(d.scores[i], 3);
   std::cout << "graph:        " << o.graph << " (" << g.n_agents() << " agents, " << g.n_edges() << " links)\n"
-            << "solver:       dnn (" << o.model << ", certified decoding, threshold " << fmt(threshold, 6) << ")\n"
+            << "solver:       dnn (" << o.model << ", certified decoding, threshold "
+            << pdma::format_general(threshold, 6) << ")\n"
             << "pinning set:  {" << dg_list(r.pinning) << "}\n"
             << "cardinality:  " << r.cardinality << "\n"
-            << "lambda_min:   " << fmt(r.lambda_min, 6) << "   (of L + C*Psi, C = " << fmt(params.pinning_gain, 6) << ")\n"
-            << "rate:         " << fmt(r.rate, 6) << " 1/s   (Gc * lambda_min, Gc = " << fmt(params.control_gain, 6)
-            << "; required rho* = " << fmt(params.rho_star, 6) << ")\n"
+            << "lambda_min:   " << pdma::format_general(r.lambda_min, 6)
+            << "   (of L + C*Psi, C = " << pdma::format_general(params.pinning_gain, 6) << ")\n"
+            << "rate:         " << pdma::format_general(r.rate, 6)
+            << " 1/s   (Gc * lambda_min, Gc = " << pdma::format_general(params.control_gain, 6)
+            << "; required rho* = " << pdma::format_general(params.rho_star, 6) << ")\n"
             << "feasible:     " << (r.feasible ? "yes" : "no") << "\n"
-            << "certified:    " << (d.certified ? "yes" : "no") << (d.repaired ? " (the thresholded set was repaired)" : "")
-            << "\n"
+            << "certified:    " << (d.certified ? "yes" : "no")
+            << (d.repaired ? " (the thresholded set was repaired)" : "") << "\n"
             << "scores:       " << scores << "   (DG1..DG" << g.n_agents() << ")\n"
-            << "time:         " << fmt(r.elapsed_s * 1e6, 4) << " us\n";
+            << "time:         " << pdma::format_general(r.elapsed_s * 1e6, 4) << " us\n";
   if (o.compare)
     std::cout << "exact:        {" << dg_list(ex.pinning) << "}, cardinality " << ex.cardinality << ", rate "
-              << fmt(ex.rate, 6) << " 1/s, " << fmt(ex.elapsed_s * 1e6, 4) << " us\n"
+              << pdma::format_general(ex.rate, 6) << " 1/s, " << pdma::format_general(ex.elapsed_s * 1e6, 4) << " us\n"
               << "dnn / exact:  cardinality " << r.cardinality << " / " << ex.cardinality << ", rate ratio "
-              << fmt(r.rate / ex.rate, 6) << "\n";
+              << pdma::format_general(r.rate / ex.rate, 6) << "\n";
 }
 
 void run(const DecideOptions& o) {
@@ -229,16 +228,22 @@ void run(const DecideOptions& o) {
             << "solver:       " << solver_name << "\n"
             << "pinning set:  {" << dg_list(r.pinning) << "}\n"
             << "cardinality:  " << r.cardinality << "\n"
-            << "lambda_min:   " << fmt(r.lambda_min, 6) << "   (of L + C*Psi, C = " << fmt(params.pinning_gain, 6) << ")\n"
-            << "rate:         " << fmt(r.rate, 6) << " 1/s   (Gc * lambda_min, Gc = " << fmt(params.control_gain, 6)
-            << "; required rho* = " << fmt(params.rho_star, 6) << ")\n"
+            << "lambda_min:   " << pdma::format_general(r.lambda_min, 6)
+            << "   (of L + C*Psi, C = " << pdma::format_general(params.pinning_gain, 6) << ")\n"
+            << "rate:         " << pdma::format_general(r.rate, 6)
+            << " 1/s   (Gc * lambda_min, Gc = " << pdma::format_general(params.control_gain, 6)
+            << "; required rho* = " << pdma::format_general(params.rho_star, 6) << ")\n"
             << "feasible:     " << (r.feasible ? "yes" : "no") << "\n"
-            << "optimal:      " << (!o.set.empty() ? "n/a (a given set)" : r.optimal ? "yes (proven)" : "not proven")
-            << (r.stopped ? "   (time limit reached: k* >= " + std::to_string(r.cardinality_lower_bound) +
-                                ", lambda_min at this cardinality <= " + fmt(r.lambda_upper_bound, 6) + ")"
-                          : std::string())
+            << "optimal:      "
+            << (!o.set.empty() ? "n/a (a given set)"
+                : r.optimal    ? "yes (proven)"
+                               : "not proven")
+            << (r.stopped
+                    ? "   (time limit reached: k* >= " + std::to_string(r.cardinality_lower_bound) +
+                          ", lambda_min at this cardinality <= " + pdma::format_general(r.lambda_upper_bound, 6) + ")"
+                    : std::string())
             << "\n"
-            << "time:         " << fmt(elapsed_us, 4) << " us\n";
+            << "time:         " << pdma::format_general(elapsed_us, 4) << " us\n";
 }
 
 const pdma::cli::Registration reg{"decide", [](CLI::App& app) {

@@ -8,6 +8,7 @@
 
 #include "command.hpp"
 #include "pdma/core/error.hpp"
+#include "pdma/core/format.hpp"
 #include "pdma/microgrid/case.hpp"
 #include "pdma/microgrid/modal.hpp"
 #include "pdma/microgrid/model.hpp"
@@ -22,12 +23,6 @@ struct Args {
   double from = 0.5, to = 2.0;
   int steps = 16, rows = 40, top = 3;
 };
-
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 void run(const Args& a) {
   using namespace pdma::microgrid;
@@ -99,8 +94,10 @@ void run(const Args& a) {
     }
   }
   if (!a.plot.empty()) {
-    const std::string title = c.name + ", " + to_string(mode) + " control" +
-                              (a.sweep.empty() ? std::string() : ", " + a.sweep + " x " + num(so.from) + ".." + num(so.to));
+    const std::string title =
+        c.name + ", " + to_string(mode) + " control" +
+        (a.sweep.empty() ? std::string()
+                         : ", " + a.sweep + " x " + pdma::format_general(so.from) + ".." + pdma::format_general(so.to));
     plot_modes(a.plot, ma, pts, title);
     std::cout.flush();
     std::cerr << "wrote " << a.plot << " (data: .dat, script: .gp next to it)\n";

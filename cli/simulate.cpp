@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "pdma/core/error.hpp"
+#include "pdma/core/format.hpp"
 #include "pdma/core/signals.hpp"
 #include "pdma/microgrid/model.hpp"
 #include "pdma/simulation/simulate.hpp"
@@ -26,12 +27,6 @@ struct Args {
   std::optional<double> rtol, atol, max_step;
 };
 
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
 std::string set_text(const pdma::pinning::PinSet& s) {
   std::string t = "{";
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -45,29 +40,31 @@ std::string set_text(const pdma::pinning::PinSet& s) {
 void print_report(const sim::SimulateReport& r) {
   const auto& st = r.result.stats;
   std::cout << "case " << r.case_name << ", " << pdma::microgrid::to_string(r.mode) << " control, policy "
-            << sim::to_string(r.policy) << ": " << (r.interrupted ? "INTERRUPTED" : "complete") << " at t = "
-            << fmt("%.4g", r.simulated_s) << " s\n";
+            << sim::to_string(r.policy) << ": " << (r.interrupted ? "INTERRUPTED" : "complete")
+            << " at t = " << pdma::format_printf("%.4g", r.simulated_s) << " s\n";
   std::cout << "  solver: " << st.steps << " steps, " << st.rhs_evals << " rhs, " << st.jac_evals << " Jacobians, "
             << st.lin_setups << " factorisations, " << r.result.segments << " segments; wall "
-            << fmt("%.3f", r.result.wall_time_s) << " s ("
-            << fmt("%.1f", r.result.wall_time_s > 0 ? r.simulated_s / r.result.wall_time_s : 0.0)
+            << pdma::format_printf("%.3f", r.result.wall_time_s) << " s ("
+            << pdma::format_printf("%.1f", r.result.wall_time_s > 0 ? r.simulated_s / r.result.wall_time_s : 0.0)
             << "x real time)\n";
   for (const auto& d : r.result.decisions)
-    std::cout << "  decision t = " << fmt("%.3f", d.time) << " s (in force " << fmt("%.3f", d.effective_time)
-              << " s): " << sim::to_string(d.policy) << " pins " << set_text(d.set) << ", rate "
-              << fmt("%.4f", d.rate) << " 1/s" << (d.feasible ? "" : " (BELOW rho*)") << ", "
-              << fmt("%.1f", d.latency_us) << " us\n";
+    std::cout << "  decision t = " << pdma::format_printf("%.3f", d.time) << " s (in force "
+              << pdma::format_printf("%.3f", d.effective_time) << " s): " << sim::to_string(d.policy) << " pins "
+              << set_text(d.set) << ", rate " << pdma::format_printf("%.4f", d.rate) << " 1/s"
+              << (d.feasible ? "" : " (BELOW rho*)") << ", " << pdma::format_printf("%.1f", d.latency_us) << " us\n";
   for (const auto& e : r.summary.events) {
     std::string kinds;
     for (const auto& k : e.kinds) {
       if (!kinds.empty()) kinds += '+';
       kinds += k;
     }
-    std::cout << "  t = " << fmt("%.3f", e.time) << " s " << (kinds.empty() ? "start" : kinds) << ": omega "
-              << fmt("%.6f", e.omega_nadir) << ".." << fmt("%.6f", e.omega_peak) << ", settled omega "
-              << (e.settling_omega ? fmt("%.3f s", *e.settling_omega) : std::string("no")) << ", V "
-              << (e.settling_v ? fmt("%.3f s", *e.settling_v) : std::string("no")) << ", sharing spread "
-              << fmt("%.2e", e.sharing_spread) << ", rate " << fmt("%.3f", e.rate_in_force) << " 1/s\n";
+    std::cout << "  t = " << pdma::format_printf("%.3f", e.time) << " s " << (kinds.empty() ? "start" : kinds)
+              << ": omega " << pdma::format_printf("%.6f", e.omega_nadir) << ".."
+              << pdma::format_printf("%.6f", e.omega_peak) << ", settled omega "
+              << (e.settling_omega ? pdma::format_printf("%.3f s", *e.settling_omega) : std::string("no")) << ", V "
+              << (e.settling_v ? pdma::format_printf("%.3f s", *e.settling_v) : std::string("no"))
+              << ", sharing spread " << pdma::format_printf("%.2e", e.sharing_spread) << ", rate "
+              << pdma::format_printf("%.3f", e.rate_in_force) << " 1/s\n";
   }
   std::cout << "  run file " << r.run_path.string() << '\n';
   if (!r.summary_path.empty()) std::cout << "  summary  " << r.summary_path.string() << '\n';

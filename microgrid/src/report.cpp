@@ -11,21 +11,14 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "pdma/core/format.hpp"
+#include "pdma/core/gnuplot.hpp"
+
 namespace pdma::microgrid {
 
 namespace {
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-std::string fmt(double v, int prec = 6) {
-  std::ostringstream os;
-  os << std::setprecision(prec) << std::fixed << v;
-  return os.str();
-}
-std::string gfmt(double v) {
-  std::ostringstream os;
-  os << std::setprecision(10) << v;
-  return os.str();
-}
 }  // namespace
 
 nlohmann::json power_flow_json(const Case& c, const PowerFlowResult& r) {
@@ -37,8 +30,10 @@ nlohmann::json power_flow_json(const Case& c, const PowerFlowResult& r) {
   j["iterations"] = r.iterations;
   j["residual"] = r.residual;
   j["tolerance"] = r.tolerance;
-  j["units"] = {{"power", "p.u. of " + gfmt(c.base.S_VA) + " VA"}, {"voltage", "p.u. of " + gfmt(c.base.V_V) + " V"},
-                {"frequency", "p.u. of " + gfmt(c.base.f_Hz) + " Hz"}, {"angle", "deg"},
+  j["units"] = {{"power", "p.u. of " + format_general(c.base.S_VA, 10) + " VA"},
+                {"voltage", "p.u. of " + format_general(c.base.V_V, 10) + " V"},
+                {"frequency", "p.u. of " + format_general(c.base.f_Hz, 10) + " Hz"},
+                {"angle", "deg"},
                 {"sign", "P, Q per bus: load positive, generation negative"}};
   j["omega"] = r.omega;
   nlohmann::json buses = nlohmann::json::array();
@@ -61,8 +56,9 @@ void write_power_flow_text(std::ostream& os, const Case& c, const PowerFlowResul
   os << "power flow: case " << c.name << ", " << to_string(r.mode) << " mode: "
      << (r.converged ? "converged" : "NOT CONVERGED") << " in " << r.iterations << " iterations, residual "
      << std::scientific << std::setprecision(2) << r.residual << std::defaultfloat << " (" << r.message << ")\n";
-  os << "omega = " << fmt(r.omega, 6) << " p.u.; p.u. of " << gfmt(c.base.S_VA) << " VA, " << gfmt(c.base.V_V)
-     << " V, " << gfmt(c.base.f_Hz) << " Hz; P, Q: load positive, generation negative\n\n";
+  os << "omega = " << format_fixed(r.omega, 6) << " p.u.; p.u. of " << format_general(c.base.S_VA, 10) << " VA, "
+     << format_general(c.base.V_V, 10) << " V, " << format_general(c.base.f_Hz, 10)
+     << " Hz; P, Q: load positive, generation negative\n\n";
   os << "  bus        V   theta[deg]          P          Q\n";
   for (int i = 0; i < c.n_buses(); ++i) {
     char line[160];
@@ -77,23 +73,27 @@ void write_power_flow_text(std::ostream& os, const Case& c, const PowerFlowResul
                   d.omega_nl, d.V_nl, d.P_G, d.Q_G);
     os << line;
   }
-  os << "\ngeneration " << fmt(r.P_generation, 5) << " + j" << fmt(r.Q_generation, 5) << ", load " << fmt(r.P_demand, 5)
-     << " + j" << fmt(r.Q_demand, 5) << ", line losses " << fmt(r.P_loss_lines, 5) << " + j" << fmt(r.Q_loss_lines, 5)
-     << ", rN shunts " << fmt(r.P_loss_shunt, 5) << "\n";
+  os << "\ngeneration " << format_fixed(r.P_generation, 5) << " + j" << format_fixed(r.Q_generation, 5) << ", load "
+     << format_fixed(r.P_demand, 5) << " + j" << format_fixed(r.Q_demand, 5) << ", line losses "
+     << format_fixed(r.P_loss_lines, 5) << " + j" << format_fixed(r.Q_loss_lines, 5) << ", rN shunts "
+     << format_fixed(r.P_loss_shunt, 5) << "\n";
 }
 
 void write_power_flow_csv(std::ostream& os, const Case& c, const PowerFlowResult& r) {
   os << "# case " << c.name << ", mode " << to_string(r.mode) << ", converged " << (r.converged ? "true" : "false")
-     << ", iterations " << r.iterations << ", residual " << gfmt(r.residual) << ", omega " << gfmt(r.omega) << "\n";
+     << ", iterations " << r.iterations << ", residual " << format_general(r.residual, 10) << ", omega "
+     << format_general(r.omega, 10) << "\n";
   os << "# p.u.; theta in degrees; P, Q: load positive, generation negative\n";
   os << "bus,V,theta_deg,P,Q,dg,omega_nl,V_nl,P_G,Q_G\n";
   for (int i = 0; i < c.n_buses(); ++i) {
-    os << c.buses[static_cast<std::size_t>(i)].id << ',' << gfmt(r.V(i)) << ',' << gfmt(r.theta(i) * kDeg) << ','
-       << gfmt(r.P(i)) << ',' << gfmt(r.Q(i));
+    os << c.buses[static_cast<std::size_t>(i)].id << ',' << format_general(r.V(i), 10) << ','
+       << format_general(r.theta(i) * kDeg, 10) << ',' << format_general(r.P(i), 10) << ','
+       << format_general(r.Q(i), 10);
     const int k = c.dg_at_bus(i);
     if (k >= 0) {
       const DgFlow& d = r.dg[static_cast<std::size_t>(k)];
-      os << ',' << d.id << ',' << gfmt(d.omega_nl) << ',' << gfmt(d.V_nl) << ',' << gfmt(d.P_G) << ',' << gfmt(d.Q_G);
+      os << ',' << d.id << ',' << format_general(d.omega_nl, 10) << ',' << format_general(d.V_nl, 10) << ','
+         << format_general(d.P_G, 10) << ',' << format_general(d.Q_G, 10);
     } else {
       os << ",,,,,";
     }
@@ -162,9 +162,10 @@ void write_modes_csv(std::ostream& os, const ModalAnalysis& ma, int top) {
   for (int t = 1; t <= top; ++t) os << ",state" << t << ",participation" << t;
   os << '\n';
   for (int i = 0; i < ma.size(); ++i) {
-    os << i + 1 << ',' << gfmt(ma.eigenvalues()(i).real()) << ',' << gfmt(ma.eigenvalues()(i).imag()) << ',' << gfmt(f(i))
-       << ',' << gfmt(z(i));
-    for (const auto& [s, p] : ma.dominant_states(i, top)) os << ',' << s << ',' << gfmt(p);
+    os << i + 1 << ',' << format_general(ma.eigenvalues()(i).real(), 10) << ','
+       << format_general(ma.eigenvalues()(i).imag(), 10) << ',' << format_general(f(i), 10) << ','
+       << format_general(z(i), 10);
+    for (const auto& [s, p] : ma.dominant_states(i, top)) os << ',' << s << ',' << format_general(p, 10);
     os << '\n';
   }
 }
@@ -191,20 +192,18 @@ void write_sweep_csv(std::ostream& os, const std::vector<SweepPoint>& pts) {
   os << "factor,mode,real,imag\n";
   for (const SweepPoint& p : pts) {
     if (!p.ok) {
-      os << "# factor " << gfmt(p.factor) << ": " << p.message << '\n';
+      os << "# factor " << format_general(p.factor, 10) << ": " << p.message << '\n';
       continue;
     }
     for (int i = 0; i < p.eigenvalues.size(); ++i)
-      os << gfmt(p.factor) << ',' << i + 1 << ',' << gfmt(p.eigenvalues(i).real()) << ',' << gfmt(p.eigenvalues(i).imag())
-         << '\n';
+      os << format_general(p.factor, 10) << ',' << i + 1 << ',' << format_general(p.eigenvalues(i).real(), 10) << ','
+         << format_general(p.eigenvalues(i).imag(), 10) << '\n';
   }
 }
 
 void plot_modes(const std::filesystem::path& png, const ModalAnalysis& ma, const std::vector<SweepPoint>& sweep,
                 const std::string& title, int window) {
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0)
-    throw std::runtime_error("plot: gnuplot is not installed (it renders " + png.string() +
-                             "); install it (Debian: apt-get install gnuplot-nox) or leave out --plot");
+  (void)find_gnuplot();  // says how to install gnuplot before any work when it is missing
   const std::filesystem::path dat = std::filesystem::path(png).replace_extension(".dat");
   const std::filesystem::path gp = std::filesystem::path(png).replace_extension(".gp");
   // Axis window: the `window` modes nearest the imaginary axis (the fast network modes reach -1e9 1/s).
@@ -221,13 +220,16 @@ void plot_modes(const std::filesystem::path& png, const ModalAnalysis& ma, const
     std::ofstream d(dat);
     if (!d) throw std::runtime_error("plot: cannot write " + dat.string());
     d << "# index 0: eigenvalues at the operating point (real, imag) [1/s]\n";
-    for (int i = 0; i < ma.size(); ++i) d << gfmt(ma.eigenvalues()(i).real()) << ' ' << gfmt(ma.eigenvalues()(i).imag()) << '\n';
+    for (int i = 0; i < ma.size(); ++i)
+      d << format_general(ma.eigenvalues()(i).real(), 10) << ' ' << format_general(ma.eigenvalues()(i).imag(), 10)
+        << '\n';
     d << "\n\n# index 1: root locus (real, imag, factor)\n";
     bool any = false;
     for (const SweepPoint& p : sweep) {
       if (!p.ok) continue;
       for (int i = 0; i < p.eigenvalues.size(); ++i) {
-        d << gfmt(p.eigenvalues(i).real()) << ' ' << gfmt(p.eigenvalues(i).imag()) << ' ' << gfmt(p.factor) << '\n';
+        d << format_general(p.eigenvalues(i).real(), 10) << ' ' << format_general(p.eigenvalues(i).imag(), 10) << ' '
+          << format_general(p.factor, 10) << '\n';
         any = true;
       }
     }
@@ -237,27 +239,20 @@ void plot_modes(const std::filesystem::path& png, const ModalAnalysis& ma, const
     std::ofstream g(gp);
     if (!g) throw std::runtime_error("plot: cannot write " + gp.string());
     g << "set terminal pngcairo size 1400,640 enhanced font 'Sans,11'\n";
-    g << "set output '" << png.string() << "'\n";
+    g << "set output " << gnuplot_quoted(png) << "\n";
     g << "set multiplot layout 1," << (sweep.empty() ? 1 : 2) << " title '" << title << "'\n";
     g << "set grid\nset xlabel 'Re {/Symbol l} [1/s]'\nset ylabel 'Im {/Symbol l} [1/s]'\n";
     g << "set xrange [" << xmin << ":" << xmax << "]\nset yrange [" << -ymax << ":" << ymax << "]\n";
     g << "set arrow from 0,graph 0 to 0,graph 1 nohead dt 2 lc rgb 'red'\n";
     g << "set title 'eigenvalues nearest the imaginary axis (" << w << " of " << ma.size() << ")'\n";
-    g << "plot '" << dat.string() << "' index 0 using 1:2 with points pt 2 ps 1.3 lc rgb 'blue' notitle\n";
+    g << "plot " << gnuplot_quoted(dat) << " index 0 using 1:2 with points pt 2 ps 1.3 lc rgb 'blue' notitle\n";
     if (!sweep.empty()) {
       g << "set title 'root locus (colour: scale factor)'\nset cblabel 'factor'\nset palette rgb 33,13,10\n";
-      g << "plot '" << dat.string() << "' index 1 using 1:2:3 with points pt 7 ps 0.6 palette notitle\n";
+      g << "plot " << gnuplot_quoted(dat) << " index 1 using 1:2:3 with points pt 7 ps 0.6 palette notitle\n";
     }
     g << "unset multiplot\n";
   }
-  const std::string cmd = "gnuplot '" + gp.string() + "' 2>&1";
-  std::FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) throw std::runtime_error("plot: cannot run gnuplot");
-  std::string out;
-  char buf[256];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  const int rc = ::pclose(p);
-  if (rc != 0) throw std::runtime_error("plot: gnuplot failed on " + gp.string() + ": " + out);
+  run_gnuplot(gp);
 }
 
 }  // namespace pdma::microgrid

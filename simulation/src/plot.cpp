@@ -1,9 +1,9 @@
-// gnuplot figures: generated data + script files, gnuplot run as a child process (no shell).
+// gnuplot figures: generated data + script files, run by pdma/core/gnuplot.hpp.
 #include "pdma/simulation/plot.hpp"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
+#include "pdma/core/format.hpp"
+#include "pdma/core/gnuplot.hpp"
+
 #include <unistd.h>
 
 #include <cerrno>
@@ -15,57 +15,11 @@
 #include <sstream>
 #include <stdexcept>
 
-extern char** environ;
-
 namespace pdma::simulation {
 
 namespace fs = std::filesystem;
 
-fs::path find_gnuplot() {
-  const char* path = std::getenv("PATH");
-  std::stringstream ss(path ? path : "");
-  std::string dir;
-  while (std::getline(ss, dir, ':')) {
-    if (dir.empty()) continue;
-    const fs::path p = fs::path(dir) / "gnuplot";
-    if (::access(p.c_str(), X_OK) == 0) return p;
-  }
-  throw std::runtime_error("gnuplot is not on PATH: install it (Debian: apt-get install gnuplot-nox) to draw figures");
-}
-
 namespace {
-
-// gnuplot's single-quoted strings: a quote is doubled.
-std::string quoted(const fs::path& p) {
-  std::string s = p.string(), out = "'";
-  for (char c : s) {
-    out += c;
-    if (c == '\'') out += '\'';
-  }
-  return out + "'";
-}
-
-void run_gnuplot(const fs::path& gnuplot, const fs::path& script, const fs::path& errfile) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, errfile.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  const std::string g = gnuplot.string(), s = script.string();
-  char* argv[] = {const_cast<char*>(g.c_str()), const_cast<char*>(s.c_str()), nullptr};
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, g.c_str(), &fa, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw std::runtime_error("cannot start " + g + ": " + std::strerror(rc));
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) throw std::runtime_error("waiting for gnuplot failed");
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    std::ifstream in(errfile);
-    std::stringstream err;
-    err << in.rdbuf();
-    throw std::runtime_error("gnuplot failed on " + s + ": " + err.str());
-  }
-}
 
 class TempDir {
  public:
@@ -84,17 +38,11 @@ class TempDir {
   fs::path path_;
 };
 
-std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
-}
-
 // Palette for up to 10 DGs (colour-blind safe first, then repeats with other dash types).
 const char* kColours[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00",
                           "#56B4E9", "#000000", "#F0E442", "#882255", "#999999"};
 
-fs::path figure7(const RunData& run, const fs::path& tmp, const fs::path& png, const fs::path& gnuplot) {
+fs::path figure7(const RunData& run, const fs::path& tmp, const fs::path& png) {
   const int n = run.meta.n_dg;
   const Eigen::Index T = run.time.size();
   const Eigen::Index stride = std::max<Eigen::Index>(1, T / 5000);
@@ -103,10 +51,10 @@ fs::path figure7(const RunData& run, const fs::path& tmp, const fs::path& png, c
     std::ofstream out(dat);
     out << "# time omega_1..m V_1..m mpP_1..m\n";
     for (Eigen::Index i = 0; i < T; i += (i + stride < T || i == T - 1) ? stride : (T - 1 - i)) {
-      out << fmt(run.time[i]);
-      for (int k = 0; k < n; ++k) out << ' ' << fmt(run.omega(i, k));
-      for (int k = 0; k < n; ++k) out << ' ' << fmt(run.v(i, k));
-      for (int k = 0; k < n; ++k) out << ' ' << fmt(run.meta.mp[k] * run.p(i, k));
+      out << format_general(run.time[i], 10);
+      for (int k = 0; k < n; ++k) out << ' ' << format_general(run.omega(i, k), 10);
+      for (int k = 0; k < n; ++k) out << ' ' << format_general(run.v(i, k), 10);
+      for (int k = 0; k < n; ++k) out << ' ' << format_general(run.meta.mp[k] * run.p(i, k), 10);
       out << '\n';
       if (i == T - 1) break;
     }
@@ -114,22 +62,25 @@ fs::path figure7(const RunData& run, const fs::path& tmp, const fs::path& png, c
   const fs::path gp = tmp / "fig7.gp";
   std::ofstream s(gp);
   s << "set terminal pngcairo size 1100,1300 font 'Sans,11'\n"
-    << "set output " << quoted(png) << "\n"
+    << "set output " << gnuplot_quoted(png) << "\n"
     << "set datafile commentschars '#'\n"
     << "set grid lc rgb '#dddddd'\n"
     << "set key outside right top spacing 1.1\n"
     << "set lmargin 13\nset rmargin 14\n"
-    << "set xrange [" << fmt(run.time[0]) << ":" << fmt(run.time[T - 1] > run.time[0] ? run.time[T - 1] : run.time[0] + 1) << "]\n"
-    << "set multiplot layout 3,1 title " << quoted("Case " + run.meta.case_name + ", policy " + run.meta.policy +
-                                                   (run.complete ? "" : " (incomplete run)")) << "\n";
+    << "set xrange [" << format_general(run.time[0], 10) << ":"
+    << format_general(run.time[T - 1] > run.time[0] ? run.time[T - 1] : run.time[0] + 1, 10) << "]\n"
+    << "set multiplot layout 3,1 title "
+    << gnuplot_quoted("Case " + run.meta.case_name + ", policy " + run.meta.policy +
+                      (run.complete ? "" : " (incomplete run)"))
+    << "\n";
   auto panel = [&](const char* title, const char* ylabel, int first_col, bool xlabel) {
-    s << "set title " << quoted(title) << "\nset ylabel " << quoted(ylabel) << "\n";
+    s << "set title " << gnuplot_quoted(title) << "\nset ylabel " << gnuplot_quoted(ylabel) << "\n";
     s << (xlabel ? "set xlabel 'time (s)'\n" : "unset xlabel\n");
     s << "set format y '%.5f'\n";
     s << "plot ";
     for (int k = 0; k < n; ++k) {
-      s << (k ? ", \\\n     " : "") << quoted(dat) << " using 1:" << first_col + k << " with lines lw 1.6 lc rgb '"
-        << kColours[k % 10] << "' dt " << (1 + k / 10) << " title 'DG" << k + 1 << "'";
+      s << (k ? ", \\\n     " : "") << gnuplot_quoted(dat) << " using 1:" << first_col + k
+        << " with lines lw 1.6 lc rgb '" << kColours[k % 10] << "' dt " << (1 + k / 10) << " title 'DG" << k + 1 << "'";
     }
     s << "\n";
   };
@@ -138,18 +89,19 @@ fs::path figure7(const RunData& run, const fs::path& tmp, const fs::path& png, c
   panel("(c) real-power sharing", "m_p P (p.u.)", 2 + 2 * n, true);
   s << "unset multiplot\n";
   s.close();
-  run_gnuplot(gnuplot, gp, tmp / "fig7.err");
+  run_gnuplot(gp);
   return png;
 }
 
-fs::path figure6(const RunData& run, const fs::path& tmp, const fs::path& png, const fs::path& gnuplot) {
+fs::path figure6(const RunData& run, const fs::path& tmp, const fs::path& png) {
   const int n = run.meta.n_dg;
   const std::size_t K = std::max<std::size_t>(1, run.graphs.size());
   const fs::path gp = tmp / "fig6.gp";
   std::ofstream s(gp);
   s << "set terminal pngcairo size " << 460 * K << ",520 font 'Sans,11'\n"
-    << "set output " << quoted(png) << "\n"
-    << "set multiplot layout 1," << K << " title " << quoted("Communication graph and pinned DGs (orange)") << "\n"
+    << "set output " << gnuplot_quoted(png) << "\n"
+    << "set multiplot layout 1," << K << " title " << gnuplot_quoted("Communication graph and pinned DGs (orange)")
+    << "\n"
     << "unset border\nunset tics\nunset key\nset size ratio -1\nset xrange [-1.35:1.35]\nset yrange [-1.35:1.35]\n";
   const double pi = std::acos(-1.0);
   auto xy = [&](int i, double& x, double& y) {
@@ -174,7 +126,8 @@ fs::path figure6(const RunData& run, const fs::path& tmp, const fs::path& png, c
         double x1, y1, x2, y2;
         xy(l.u, x1, y1);
         xy(l.v, x2, y2);
-        e << fmt(x1) << ' ' << fmt(y1) << ' ' << fmt(x2 - x1) << ' ' << fmt(y2 - y1) << '\n';
+        e << format_general(x1, 10) << ' ' << format_general(y1, 10) << ' ' << format_general(x2 - x1, 10) << ' '
+          << format_general(y2 - y1, 10) << '\n';
       }
       if (g.n_edges() == 0) e << "0 0 0 0\n";
     }
@@ -191,37 +144,37 @@ fs::path figure6(const RunData& run, const fs::path& tmp, const fs::path& png, c
           pinned_list += std::to_string(i + 1);
         }
         const int colour = !act ? 0xFFFFFF : (pin ? 0xF28E2B : 0xD9D9D9);
-        o << fmt(x) << ' ' << fmt(y) << ' ' << colour << " \"DG" << i + 1 << "\"\n";
+        o << format_general(x, 10) << ' ' << format_general(y, 10) << ' ' << colour << " \"DG" << i + 1 << "\"\n";
       }
     }
     const char letter = static_cast<char>('a' + static_cast<int>(k % 26));
-    std::string title = std::string("(") + letter + ") G^" + letter + ", t = " + fmt(t0) + " s: pinned {" +
-                        pinned_list + "}";
-    if (row >= 0) title += "\\nrate " + fmt(std::round(run.rate[row] * 1e4) / 1e4) + " 1/s";
+    std::string title = std::string("(") + letter + ") G^" + letter + ", t = " + format_general(t0, 10) +
+                        " s: pinned {" + pinned_list + "}";
+    if (row >= 0) title += "\\nrate " + format_general(std::round(run.rate[row] * 1e4) / 1e4, 10) + " 1/s";
     s << "set title \"" << title << "\" noenhanced\n"
-      << "plot " << quoted(edges) << " using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#555555', \\\n"
-      << "     " << quoted(nodes) << " using 1:2:3 with points pt 7 ps 5.5 lc rgb variable, \\\n"
-      << "     " << quoted(nodes) << " using 1:2 with points pt 6 ps 5.5 lw 1.2 lc rgb '#333333', \\\n"
-      << "     " << quoted(nodes) << " using 1:2:4 with labels font 'Sans,9' noenhanced\n";
+      << "plot " << gnuplot_quoted(edges) << " using 1:2:3:4 with vectors nohead lw 1.5 lc rgb '#555555', \\\n"
+      << "     " << gnuplot_quoted(nodes) << " using 1:2:3 with points pt 7 ps 5.5 lc rgb variable, \\\n"
+      << "     " << gnuplot_quoted(nodes) << " using 1:2 with points pt 6 ps 5.5 lw 1.2 lc rgb '#333333', \\\n"
+      << "     " << gnuplot_quoted(nodes) << " using 1:2:4 with labels font 'Sans,9' noenhanced\n";
   }
   s << "unset multiplot\n";
   s.close();
-  run_gnuplot(gnuplot, gp, tmp / "fig6.err");
+  run_gnuplot(gp);
   return png;
 }
 
 }  // namespace
 
 std::vector<fs::path> plot_run(const RunData& run, const fs::path& out_dir, const std::string& stem) {
-  const fs::path gnuplot = find_gnuplot();
+  (void)find_gnuplot();  // says how to install gnuplot before any work when it is missing
   if (run.time.size() == 0) throw std::runtime_error("the run has no samples to plot");
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) throw std::runtime_error(out_dir.string() + ": cannot create the output folder: " + ec.message());
   TempDir tmp;
   std::vector<fs::path> out;
-  out.push_back(figure7(run, tmp.path(), fs::absolute(out_dir / (stem + "-fig7.png")), gnuplot));
-  out.push_back(figure6(run, tmp.path(), fs::absolute(out_dir / (stem + "-fig6.png")), gnuplot));
+  out.push_back(figure7(run, tmp.path(), fs::absolute(out_dir / (stem + "-fig7.png"))));
+  out.push_back(figure6(run, tmp.path(), fs::absolute(out_dir / (stem + "-fig6.png"))));
   return out;
 }
 

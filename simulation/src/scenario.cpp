@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "pdma/core/error.hpp"
+#include "pdma/core/format.hpp"
 #include "pdma/core/json_reader.hpp"
 
 namespace pdma::simulation {
@@ -65,15 +66,8 @@ bool operator==(const Scenario& a, const Scenario& b) {
 
 namespace {
 
-std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(12);
-  os << v;
-  return os.str();
-}
-
 double positive(ObjectReader& r, std::string_view key, double value) {
-  if (!(value > 0.0)) r.fail(key, "expected a number > 0, got " + fmt(value));
+  if (!(value > 0.0)) r.fail(key, "expected a number > 0, got " + format_general(value, 12));
   return value;
 }
 
@@ -126,7 +120,8 @@ Event read_event(const nlohmann::json& j, const std::string& source, const std::
   Event e;
   e.time = r.get<double>("time");
   if (e.time < 0.0 || e.time > duration)
-    r.fail("time", "expected a time in [0, duration] = [0, " + fmt(duration) + "] s, got " + fmt(e.time));
+    r.fail("time", "expected a time in [0, duration] = [0, " + format_general(duration, 12) + "] s, got " +
+                       format_general(e.time, 12));
   const std::string kind = r.get<std::string>("kind");
   e.note = r.get_or<std::string>("note", "");
   if (kind == "load") {
@@ -143,7 +138,7 @@ Event read_event(const nlohmann::json& j, const std::string& source, const std::
     if (r.has("multiplier")) {
       if (r.has("P") || r.has("Q")) r.fail("multiplier", "give either 'multiplier' or 'P'/'Q', not both");
       e.multiplier = r.get<double>("multiplier");
-      if (*e.multiplier < 0.0) r.fail("multiplier", "expected a number >= 0, got " + fmt(*e.multiplier));
+      if (*e.multiplier < 0.0) r.fail("multiplier", "expected a number >= 0, got " + format_general(*e.multiplier, 12));
     } else {
       e.p = per_node(r, "P", e.nodes.size());
       e.q = per_node(r, "Q", e.nodes.size());
@@ -174,7 +169,7 @@ PolicySpec read_policy(ObjectReader r) {
     r.fail("kind", "expected 'fixed', 'exact', 'ga', 'dnn' or 'exact-stable', got '" + kind + "'");
   }
   p.rho_star = r.get_or<double>("rho_star", p.rho_star);
-  if (!(p.rho_star > 0.0)) r.fail("rho_star", "expected a number > 0, got " + fmt(p.rho_star));
+  if (!(p.rho_star > 0.0)) r.fail("rho_star", "expected a number > 0, got " + format_general(p.rho_star, 12));
   switch (p.kind) {
     case PolicyKind::fixed: {
       const auto ids = r.get<std::vector<int>>("set");
@@ -223,7 +218,7 @@ PolicySpec read_policy(ObjectReader r) {
   if (p.kind == PolicyKind::exact_stable || p.kind == PolicyKind::dnn) {
     p.min_damping = r.get_or<double>("min_damping", 0.0);
     if (!(p.min_damping >= 0.0) || !std::isfinite(p.min_damping))
-      r.fail("min_damping", "expected a number >= 0 (1/s), got " + fmt(p.min_damping));
+      r.fail("min_damping", "expected a number >= 0 (1/s), got " + format_general(p.min_damping, 12));
   }
   r.finish();
   return p;
@@ -249,22 +244,26 @@ Scenario parse_scenario_json(const nlohmann::json& j, std::string_view source_vi
   s.duration = positive(r, "duration", r.get<double>("duration"));
   s.output_step = positive(r, "output_step", r.get_or<double>("output_step", s.output_step));
   if (s.output_step > s.duration)
-    r.fail("output_step", "expected at most the duration (" + fmt(s.duration) + " s), got " + fmt(s.output_step));
+    r.fail("output_step", "expected at most the duration (" + format_general(s.duration, 12) + " s), got " +
+                              format_general(s.output_step, 12));
   if (s.duration / s.output_step > 1e8)
     r.fail("output_step", "more than 1e8 output points: expected a larger output step");
   s.seed = r.get_or<std::uint64_t>("seed", s.seed);
   if (r.has("solver")) {
     ObjectReader sr = r.object("solver");
     s.solver.rtol = sr.get_or<double>("rtol", s.solver.rtol);
-    if (!(s.solver.rtol > 0.0 && s.solver.rtol < 1.0)) sr.fail("rtol", "expected a number in (0, 1), got " + fmt(s.solver.rtol));
+    if (!(s.solver.rtol > 0.0 && s.solver.rtol < 1.0))
+      sr.fail("rtol", "expected a number in (0, 1), got " + format_general(s.solver.rtol, 12));
     s.solver.atol = sr.get_or<double>("atol", s.solver.atol);
-    if (!(s.solver.atol > 0.0)) sr.fail("atol", "expected a number > 0, got " + fmt(s.solver.atol));
+    if (!(s.solver.atol > 0.0)) sr.fail("atol", "expected a number > 0, got " + format_general(s.solver.atol, 12));
     s.solver.max_step = sr.get_or<double>("max_step", s.solver.max_step);
-    if (s.solver.max_step < 0.0) sr.fail("max_step", "expected a number >= 0 (0: no limit), got " + fmt(s.solver.max_step));
+    if (s.solver.max_step < 0.0)
+      sr.fail("max_step", "expected a number >= 0 (0: no limit), got " + format_general(s.solver.max_step, 12));
     sr.finish();
   }
   s.decision_delay = r.get_or<double>("decision_delay", 0.0);
-  if (s.decision_delay < 0.0) r.fail("decision_delay", "expected a delay >= 0 s, got " + fmt(s.decision_delay));
+  if (s.decision_delay < 0.0)
+    r.fail("decision_delay", "expected a delay >= 0 s, got " + format_general(s.decision_delay, 12));
   if (r.has("policy")) s.policy = read_policy(r.object("policy"));
   if (const nlohmann::json* ev = r.find("events")) {
     if (!ev->is_array()) r.fail("events", "expected an array of events, got " + io::json_type_name(*ev));
@@ -273,8 +272,8 @@ Scenario parse_scenario_json(const nlohmann::json& j, std::string_view source_vi
       Event e = read_event((*ev)[i], source, path, s.duration);
       if (!s.events.empty() && e.time < s.events.back().time)
         throw InputError(field_error(source, path + ".time",
-                                     "events must be in time order: " + fmt(e.time) + " s comes after " +
-                                         fmt(s.events.back().time) + " s"));
+                                     "events must be in time order: " + format_general(e.time, 12) + " s comes after " +
+                                         format_general(s.events.back().time, 12) + " s"));
       s.events.push_back(std::move(e));
     }
   }
@@ -292,7 +291,7 @@ Scenario read_scenario_file(const std::filesystem::path& path) {
 
 Scenario default_scenario(double duration) {
   if (!(std::isfinite(duration) && duration > 0.0))
-    throw std::invalid_argument("default scenario: duration must be > 0 s, got " + fmt(duration));
+    throw std::invalid_argument("default scenario: duration must be > 0 s, got " + format_general(duration, 12));
   Scenario s;
   s.name = "no-events";
   s.duration = duration;
@@ -416,13 +415,16 @@ void validate_against_case(const Scenario& s, const CaseInfo& c, std::string_vie
                         std::to_string(c.n_dg));
           if (e.kind == EventKind::link_failure) {
             if (!present.count(l))
-              fail(f, "link " + link_text(l) + " cannot fail at t = " + fmt(e.time) + " s: " +
-                          (original.count(l) ? "it has already failed" : "it is not a link of the communication graph of " + cname));
+              fail(f, "link " + link_text(l) + " cannot fail at t = " + format_general(e.time, 12) + " s: " +
+                          (original.count(l) ? "it has already failed"
+                                             : "it is not a link of the communication graph of " + cname));
             present.erase(l);
           } else {
             if (!original.count(l))
               fail(f, "link " + link_text(l) + " cannot be restored: it is not a link of the communication graph of " + cname);
-            if (present.count(l)) fail(f, "link " + link_text(l) + " cannot be restored at t = " + fmt(e.time) + " s: it has not failed");
+            if (present.count(l))
+              fail(f, "link " + link_text(l) + " cannot be restored at t = " + format_general(e.time, 12) +
+                          " s: it has not failed");
             present.insert(l);
           }
         }

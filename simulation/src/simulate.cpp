@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "pdma/core/error.hpp"
+#include "pdma/core/format.hpp"
 #include "pdma/simulation/microgrid_plant.hpp"
 #include "pdma/simulation/run_file.hpp"
 
@@ -29,12 +30,6 @@ namespace {
 
 [[noreturn]] void bad_option(const std::string& field, const std::string& what) {
   throw InputError("simulate: option '" + field + "': " + what);
-}
-
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
 }
 
 // Writes `text` to `path` through a temporary file and a rename (a reader never sees half a file).
@@ -75,18 +70,21 @@ void SimulateOptions::validate() const {
   if (fs::exists(out, ec) && (fs::equivalent(out, case_path, ec) ||
                               (scenario_path && fs::exists(*scenario_path, ec) && fs::equivalent(out, *scenario_path, ec))))
     bad_option("out", "'" + out.string() + "' is an input file");
-  if (!(std::isfinite(until) && until >= 0.0)) bad_option("until", "expected a time >= 0 s, got " + num(until));
+  if (!(std::isfinite(until) && until >= 0.0))
+    bad_option("until", "expected a time >= 0 s, got " + format_general(until));
   if (start == StartKind::state_file && state_file.empty())
     bad_option("from", "start from a state file needs the file's path");
   if (start != StartKind::state_file && !state_file.empty())
     bad_option("from", "a state file is given but the start is '" + std::string(to_string(start)) + "'");
-  if (rtol && !(std::isfinite(*rtol) && *rtol > 0.0 && *rtol < 1.0)) bad_option("rtol", "expected 0 < rtol < 1, got " + num(*rtol));
-  if (atol && !(std::isfinite(*atol) && *atol > 0.0)) bad_option("atol", "expected atol > 0, got " + num(*atol));
+  if (rtol && !(std::isfinite(*rtol) && *rtol > 0.0 && *rtol < 1.0))
+    bad_option("rtol", "expected 0 < rtol < 1, got " + format_general(*rtol));
+  if (atol && !(std::isfinite(*atol) && *atol > 0.0))
+    bad_option("atol", "expected atol > 0, got " + format_general(*atol));
   if (max_step && !(std::isfinite(*max_step) && *max_step >= 0.0))
-    bad_option("max-step", "expected max_step >= 0 s (0 = no limit), got " + num(*max_step));
+    bad_option("max-step", "expected max_step >= 0 s (0 = no limit), got " + format_general(*max_step));
   if (max_steps && *max_steps < 1) bad_option("max-steps", "expected >= 1, got " + std::to_string(*max_steps));
   if (!(std::isfinite(flush_interval) && flush_interval > 0.0))
-    bad_option("flush_interval", "expected > 0 s, got " + num(flush_interval));
+    bad_option("flush_interval", "expected > 0 s, got " + format_general(flush_interval));
   if (decide_options.decoding != infer::Decoding::certified)
     bad_option("decoding", "in-loop dnn decisions must use certified decoding (raw decoding may miss rho*)");
   try {
@@ -143,8 +141,8 @@ SimulateReport simulate(const SimulateOptions& opt) {
   const CaseInfo info = case_info(c);
   validate_against_case(sc, info, scenario_source);
   if (opt.until > sc.duration * (1.0 + 1e-12))
-    bad_option("until", num(opt.until) + " s is beyond the scenario's duration " + num(sc.duration) + " s (" +
-                            scenario_source + ")");
+    bad_option("until", format_general(opt.until) + " s is beyond the scenario's duration " +
+                            format_general(sc.duration) + " s (" + scenario_source + ")");
   if (opt.policy) sc.policy.kind = *opt.policy;
   if (sc.policy.kind == PolicyKind::fixed && sc.policy.set.empty()) sc.policy.set = c.secondary.pinned;
   if (sc.policy.kind == PolicyKind::fixed && sc.policy.set.empty())
@@ -180,10 +178,11 @@ SimulateReport simulate(const SimulateOptions& opt) {
     const pinning::RateParams& md = model->decision();
     if (!same(md.control_gain, params.control_gain) || !same(md.pinning_gain, params.pinning_gain) ||
         !same(md.rho_star, params.rho_star))
-      throw InputError(model->source() + ": the model certifies decisions for Gc = " + num(md.control_gain) +
-                       ", C = " + num(md.pinning_gain) + ", rho* = " + num(md.rho_star) + "; this run needs Gc = " +
-                       num(params.control_gain) + " (case C_omega), C = " + num(params.pinning_gain) +
-                       " (case Cg_omega), rho* = " + num(params.rho_star) + " (scenario policy.rho_star)");
+      throw InputError(model->source() + ": the model certifies decisions for Gc = " + format_general(md.control_gain) +
+                       ", C = " + format_general(md.pinning_gain) + ", rho* = " + format_general(md.rho_star) +
+                       "; this run needs Gc = " + format_general(params.control_gain) +
+                       " (case C_omega), C = " + format_general(params.pinning_gain) +
+                       " (case Cg_omega), rho* = " + format_general(params.rho_star) + " (scenario policy.rho_star)");
     model_note = (model->source().empty() ? std::string("(in memory)") : model->source()) +
                  " sha256:" + model->hash();
     // The recorded scenario names the model that decides (a scenario whose own policy is not dnn has none).
@@ -203,8 +202,9 @@ SimulateReport simulate(const SimulateOptions& opt) {
         throw InputError(opt.case_path.string() + ": the steady state of the power flow was not found (" +
                          op.equilibrium.message + ")");
       x0 = op.equilibrium.x;
-      log("steady state: scaled residual " + num(op.equilibrium.residual) + " (power-flow state " +
-          num(op.equilibrium.residual_initial) + ", " + std::to_string(op.equilibrium.iterations) + " Newton steps" +
+      log("steady state: scaled residual " + format_general(op.equilibrium.residual) + " (power-flow state " +
+          format_general(op.equilibrium.residual_initial) + ", " + std::to_string(op.equilibrium.iterations) +
+          " Newton steps" +
           (op.equilibrium.continuation_steps > 0
                ? ", " + std::to_string(op.equilibrium.continuation_steps) + " pseudo-transient steps"
                : std::string()) +
@@ -219,7 +219,7 @@ SimulateReport simulate(const SimulateOptions& opt) {
                          " states) is not a state of case " + c.name + " (" + std::to_string(names.size()) +
                          " states; names must match in order)");
       x0 = st.x;
-      start_note = "file:" + opt.state_file.string() + " (t = " + num(st.time) + " s)";
+      start_note = "file:" + opt.state_file.string() + " (t = " + format_general(st.time) + " s)";
       break;
     }
   }

@@ -162,9 +162,10 @@ TEST(Pipeline, ShippedDefaultConfig) {
   EXPECT_EQ(c.dataset.n_topologies, 30000);  // datasets/n10-ws-k4.json
   EXPECT_EQ(c.dataset.seed, 1u);
   EXPECT_NE(c.test_set.seed, c.dataset.seed);
-  ASSERT_EQ(c.runs.size(), 4u);
+  ASSERT_EQ(c.runs.size(), 5u);
   EXPECT_EQ(c.runs[0].name, "case1");
   EXPECT_EQ(c.runs[1].policy, pdma::simulation::PolicyKind::dnn);
+  EXPECT_EQ(c.runs[4].policy, pdma::simulation::PolicyKind::exact_stable);
   EXPECT_EQ(fs::path(c.case_file).filename(), "mg38.json");
   EXPECT_EQ(c.until, 0.0);
 }

@@ -29,7 +29,7 @@ class FiguresStep final : public Step {
   }
 
   StepResult run(const StepContext& ctx, bool) const override {
-    (void)simulation::find_gnuplot();  // a clear message when gnuplot is missing
+    (void)find_gnuplot();  // a clear message when gnuplot is missing
     StepResult r;
     const fs::path tmp = ctx.work / "figures";
     for (const auto& spec : cfg_.runs) {

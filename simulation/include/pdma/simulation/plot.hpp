@@ -6,12 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "pdma/core/gnuplot.hpp"  // find_gnuplot()
 #include "pdma/simulation/run_file.hpp"
 
 namespace pdma::simulation {
-
-/// The gnuplot executable found on PATH; throws std::runtime_error saying how to install it when absent.
-std::filesystem::path find_gnuplot();
 
 /// Writes <out_dir>/<stem>-fig7.png and <out_dir>/<stem>-fig6.png (creating out_dir) and returns their paths.
 /// Data and script files go to a temporary folder that is removed afterwards. Throws std::runtime_error when
