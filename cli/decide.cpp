@@ -13,6 +13,7 @@
 #include "pdma/core/format.hpp"
 #include "pdma/infer/decide.hpp"
 #include "pdma/infer/model.hpp"
+#include "pdma/pinning/result_json.hpp"
 #include "pdma/pinning/solver.hpp"
 #include "pdma/simulation/stable_pinning.hpp"
 
@@ -78,22 +79,6 @@ std::string dg_list(const PinSet& s) {
   std::string out;
   for (std::size_t i = 0; i < s.size(); ++i) out += (i ? ", DG" : "DG") + std::to_string(s[i] + 1);
   return out;
-}
-
-// The keys of `--json` shared by every answer (1-based pinning).
-nlohmann::json result_json(const PinningResult& r, const std::string& solver) {
-  nlohmann::json j;
-  std::vector<int> ids;
-  for (int p : r.pinning) ids.push_back(p + 1);
-  j["pinning"] = ids;
-  j["cardinality"] = r.cardinality;
-  j["lambda_min"] = r.lambda_min;
-  j["rate"] = r.rate;
-  j["feasible"] = r.feasible;
-  j["optimal"] = r.optimal;
-  j["solver"] = solver;
-  j["elapsed_us"] = r.elapsed_s * 1e6;
-  return j;
 }
 
 // `--model M.json`: the certified DNN decision (infer::Decider, default options) with the decoder's figures; the
@@ -205,22 +190,7 @@ void run(const DecideOptions& o) {
   }
   const double elapsed_us = r.elapsed_s * 1e6;
   if (o.json) {
-    nlohmann::json j;
-    std::vector<int> ids;
-    for (int p : r.pinning) ids.push_back(p + 1);
-    j["pinning"] = ids;
-    j["cardinality"] = r.cardinality;
-    j["lambda_min"] = r.lambda_min;
-    j["rate"] = r.rate;
-    j["feasible"] = r.feasible;
-    j["optimal"] = r.optimal;
-    if (solver_name == "exact") {  // proven bounds: k* >= the first, lambda_min at this cardinality <= the second
-      j["cardinality_lower_bound"] = r.cardinality_lower_bound;
-      j["lambda_upper_bound"] = r.lambda_upper_bound;
-      j["stopped"] = r.stopped;
-    }
-    j["solver"] = solver_name;
-    j["elapsed_us"] = elapsed_us;
+    const nlohmann::json j = result_json(r, solver_name);
     std::cout << j.dump() << "\n";
     return;
   }

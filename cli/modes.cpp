@@ -54,16 +54,7 @@ void run(const Args& a) {
   std::vector<SweepPoint> pts;
   if (!a.sweep.empty()) pts = sweep_modes(c, so);
   if (a.json) {
-    nlohmann::json j;
-    j["case"] = c.name;
-    j["mode"] = to_string(mode);
-    j["inverter"] = all_inverters(c, InverterModel::Pogaku) ? "pogaku"
-                    : all_inverters(c, InverterModel::BusRegulated) ? "bus-regulated" : "mixed";
-    j["equilibrium"] = {{"converged", op.equilibrium.converged}, {"iterations", op.equilibrium.iterations},
-                        {"continuation_steps", op.equilibrium.continuation_steps},
-                        {"scaled_residual", op.equilibrium.residual},
-                        {"scaled_residual_power_flow_state", op.equilibrium.residual_initial}};
-    j["analysis"] = modes_json(ma, a.top);
+    nlohmann::json j = modes_report_json(c, mode, op, ma, a.top);
     if (!a.sweep.empty()) j["sweep"] = sweep_json(so, pts);
     std::cout << j.dump(2) << '\n';
   } else if (a.csv) {

@@ -117,6 +117,23 @@ void write_steady_state_csv(std::ostream& os, const Model& model, const Eigen::V
   }
 }
 
+nlohmann::json modes_report_json(const Case& c, ControlMode mode, const OperatingPoint& op, const ModalAnalysis& ma,
+                                 int top) {
+  nlohmann::json j;
+  j["case"] = c.name;
+  j["mode"] = to_string(mode);
+  j["inverter"] = all_inverters(c, InverterModel::Pogaku)         ? "pogaku"
+                  : all_inverters(c, InverterModel::BusRegulated) ? "bus-regulated"
+                                                                  : "mixed";
+  j["equilibrium"] = {{"converged", op.equilibrium.converged},
+                      {"iterations", op.equilibrium.iterations},
+                      {"continuation_steps", op.equilibrium.continuation_steps},
+                      {"scaled_residual", op.equilibrium.residual},
+                      {"scaled_residual_power_flow_state", op.equilibrium.residual_initial}};
+  j["analysis"] = modes_json(ma, top);
+  return j;
+}
+
 nlohmann::json modes_json(const ModalAnalysis& ma, int top) {
   nlohmann::json j;
   const Eigen::VectorXd f = ma.frequencies_hz(), z = ma.damping_ratios();

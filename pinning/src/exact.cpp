@@ -25,11 +25,10 @@
 #include <Eigen/Eigenvalues>
 
 // No auto-vectorisation in this file. Its loops run over the trailing agents of a row (1-19 at N <= 20, ~3 on
-// average at N = 10), and GCC's -O3 vectorised versions (alias checks, peeling, epilogue) cost more than they save:
-// callgrind on the 1,000 N = 10 benchmark graphs counted 136.0 M instructions vectorised, 109.8 M without (Release,
-// -fPIC as the library is built; docs/performance.md). Set before the kernels of detail/ldlt.hpp are included, so
-// their copies here (the leaf's LDL^T solve, the polish) are compiled the same way. Floating-point results are
-// unchanged (no reassociation either way).
+// average at N = 10), and GCC's -O3 vectorised versions (alias checks, peeling, epilogue) cost more than they save
+// (instruction counts in docs/benchmarks/2026-12-13-to-18-performance.md). Set before the kernels of
+// detail/ldlt.hpp are included, so their copies here (the leaf's LDL^T solve, the polish) are compiled the same way.
+// Floating-point results are unchanged (no reassociation either way).
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC optimize("no-tree-vectorize")
 #endif
@@ -604,8 +603,7 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   const auto t0 = std::chrono::steady_clock::now();
   // Reused storage (one search object per thread): no allocation per solve once warm. Held through a pointer: with
   // the object itself thread_local, GCC specialised the search functions to its address, and in the library's
-  // -fPIC build every member access then went through __tls_get_addr (106.5 M against 97.5 M instructions
-  // without -fPIC on the 1,000 N = 10 benchmark graphs).
+  // -fPIC build every member access then went through __tls_get_addr.
   thread_local std::unique_ptr<ExactSearch> storage;
   if (!storage) storage = std::make_unique<ExactSearch>();
   ExactSearch& search = *storage;
@@ -626,7 +624,7 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     // searched for any feasible set (the search stops at the first), down to the first size with none: that
     // exhaustive refutation refutes every smaller size too (monotonicity), so k* is known without searching the
     // sizes in between. These searches use the agents' own order: with the priority as the branching order the
-    // refutation took longer (N = 16, optimal agents first: 157 us against 138 us unhinted). Size k* itself is
+    // refutation took longer on the benchmark graphs (docs/benchmarks/2026-12-13-to-18-performance.md). Size k* is
     // then searched exactly as without a hint (the tie rule), so the set and lambda_min are the unhinted ones.
     int k_ub = -1;
     if (!hint->incumbent.empty()) {

@@ -31,6 +31,7 @@
 #include "pdma/microgrid/report.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/rate.hpp"
+#include "pdma/pinning/result_json.hpp"
 #include "pdma/pinning/solver.hpp"
 #include "pdma/pinning/topology.hpp"
 
@@ -90,18 +91,7 @@ PinSet pin_set(const std::vector<long long>& pins, int n) {
 
 // The keys of `pdma decide --json` (pinning 1-based).
 py::dict result_dict(const PinningResult& r, const std::string& solver) {
-  py::list ids;
-  for (int p : r.pinning) ids.append(p + 1);
-  py::dict d;
-  d["pinning"] = ids;
-  d["cardinality"] = r.cardinality;
-  d["lambda_min"] = r.lambda_min;
-  d["rate"] = r.rate;
-  d["feasible"] = r.feasible;
-  d["optimal"] = r.optimal;
-  d["solver"] = solver;
-  d["elapsed_us"] = r.elapsed_s * 1e6;
-  return d;
+  return py::module_::import("json").attr("loads")(pdma::pinning::result_json(r, solver).dump());
 }
 
 PinningResult solve_graph(const Graph& g, const std::string& solver, const RateParams& params, std::uint64_t seed) {
@@ -456,11 +446,7 @@ PYBIND11_MODULE(_pdma, m) {
             throw std::runtime_error(c.source + ": no steady state (" + op.equilibrium.message + ")");
           ModalAnalysis ma(*op.model, op.equilibrium.x);
           ma.compute();
-          j["case"] = c.name;
-          j["mode"] = to_string(cm);
-          j["equilibrium"] = {{"converged", op.equilibrium.converged}, {"iterations", op.equilibrium.iterations},
-                              {"scaled_residual", op.equilibrium.residual}};
-          j["analysis"] = modes_json(ma, top);
+          j = modes_report_json(c, cm, op, ma, top);
         }
         return j.dump();
       }, py::arg("case"), py::arg("mode"), py::arg("top"));

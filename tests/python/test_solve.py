@@ -7,6 +7,8 @@ import pytest
 import pdma
 
 SOLVER_KEYS = {"pinning", "cardinality", "lambda_min", "rate", "feasible", "optimal", "solver", "elapsed_us"}
+# The exact solver also reports its proven bounds (k* >= cardinality_lower_bound, lambda_min <= lambda_upper_bound).
+EXACT_KEYS = SOLVER_KEYS | {"cardinality_lower_bound", "lambda_upper_bound", "stopped"}
 
 
 def without_time(d):
@@ -28,8 +30,12 @@ def test_solve_equals_cli(tmp_path, src, cli, solver):
     for path in graphs(tmp_path, src):
         want = cli.json("decide", "--graph", path, "--solver", solver, "--seed", 3, "--json")
         got = pdma.solve(pdma.Graph.load(path), solver=solver, seed=3)
-        assert set(got) == SOLVER_KEYS == set(want)
+        assert set(got) == (EXACT_KEYS if solver == "exact" else SOLVER_KEYS) == set(want)
         assert without_time(got) == without_time(want), path
+        if solver == "exact":
+            assert got["stopped"] is False and got["optimal"] is True
+            assert got["cardinality_lower_bound"] <= got["cardinality"]
+            assert got["lambda_upper_bound"] >= got["lambda_min"]
         assert got["elapsed_us"] >= 0
 
 

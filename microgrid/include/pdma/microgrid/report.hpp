@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pdma/microgrid/modal.hpp"
+#include "pdma/microgrid/model.hpp"
 #include "pdma/microgrid/power_flow.hpp"
 
 namespace pdma::microgrid {
@@ -24,6 +25,10 @@ void write_power_flow_csv(std::ostream& os, const Case& c, const PowerFlowResult
 
 /// Modes as JSON: every eigenvalue with frequency, damping and its `top` most participating states.
 nlohmann::json modes_json(const ModalAnalysis& ma, int top = 3);
+/// What `pdma modes --json` prints (and pdma.modes returns): case, control mode, inverter model ("pogaku",
+/// "bus-regulated" or "mixed"), the equilibrium's convergence and residuals, and modes_json(ma, top).
+nlohmann::json modes_report_json(const Case& c, ControlMode mode, const OperatingPoint& op, const ModalAnalysis& ma,
+                                 int top = 3);
 /// The steady state x of `model` as CSV, one row per bus: node id, |v| (p.u.), angle (deg, relative to the
 /// reference DG's bus, as Table II), and for a DG bus its P, Q (measured by its inverter model), omega_nl, V_nl.
 void write_steady_state_csv(std::ostream& os, const Model& model, const Eigen::VectorXd& x);
