@@ -81,6 +81,21 @@ std::string dg_list(const PinSet& s) {
   return out;
 }
 
+// The lines every text answer starts with: graph, solver, set, cardinality, lambda_min, rate, feasibility.
+void write_answer(std::ostream& out, const std::string& graph_path, const Graph& g, const std::string& solver,
+                  const PinningResult& r, const RateParams& params) {
+  out << "graph:        " << graph_path << " (" << g.n_agents() << " agents, " << g.n_edges() << " links)\n"
+      << "solver:       " << solver << "\n"
+      << "pinning set:  {" << dg_list(r.pinning) << "}\n"
+      << "cardinality:  " << r.cardinality << "\n"
+      << "lambda_min:   " << pdma::format_general(r.lambda_min, 6)
+      << "   (of L + C*Psi, C = " << pdma::format_general(params.pinning_gain, 6) << ")\n"
+      << "rate:         " << pdma::format_general(r.rate, 6)
+      << " 1/s   (Gc * lambda_min, Gc = " << pdma::format_general(params.control_gain, 6)
+      << "; required rho* = " << pdma::format_general(params.rho_star, 6) << ")\n"
+      << "feasible:     " << (r.feasible ? "yes" : "no") << "\n";
+}
+
 // `--model M.json`: the certified DNN decision (infer::Decider, default options) with the decoder's figures; the
 // gains are the model's (the ones its decisions are certified against). `--compare`: the exact optimum beside it.
 void run_model(const DecideOptions& o) {
@@ -133,18 +148,10 @@ void run_model(const DecideOptions& o) {
   }
   std::string scores;
   for (std::size_t i = 0; i < d.scores.size(); ++i) scores += (i ? " " : "") + pdma::format_general(d.scores[i], 3);
-  std::cout << "graph:        " << o.graph << " (" << g.n_agents() << " agents, " << g.n_edges() << " links)\n"
-            << "solver:       dnn (" << o.model << ", certified decoding, threshold "
-            << pdma::format_general(threshold, 6) << ")\n"
-            << "pinning set:  {" << dg_list(r.pinning) << "}\n"
-            << "cardinality:  " << r.cardinality << "\n"
-            << "lambda_min:   " << pdma::format_general(r.lambda_min, 6)
-            << "   (of L + C*Psi, C = " << pdma::format_general(params.pinning_gain, 6) << ")\n"
-            << "rate:         " << pdma::format_general(r.rate, 6)
-            << " 1/s   (Gc * lambda_min, Gc = " << pdma::format_general(params.control_gain, 6)
-            << "; required rho* = " << pdma::format_general(params.rho_star, 6) << ")\n"
-            << "feasible:     " << (r.feasible ? "yes" : "no") << "\n"
-            << "certified:    " << (d.certified ? "yes" : "no")
+  write_answer(std::cout, o.graph, g,
+               "dnn (" + o.model + ", certified decoding, threshold " + pdma::format_general(threshold, 6) + ")", r,
+               params);
+  std::cout << "certified:    " << (d.certified ? "yes" : "no")
             << (d.repaired ? " (the thresholded set was repaired)" : "") << "\n"
             << "scores:       " << scores << "   (DG1..DG" << g.n_agents() << ")\n"
             << "time:         " << pdma::format_general(r.elapsed_s * 1e6, 4) << " us\n";
@@ -194,17 +201,8 @@ void run(const DecideOptions& o) {
     std::cout << j.dump() << "\n";
     return;
   }
-  std::cout << "graph:        " << o.graph << " (" << g.n_agents() << " agents, " << g.n_edges() << " links)\n"
-            << "solver:       " << solver_name << "\n"
-            << "pinning set:  {" << dg_list(r.pinning) << "}\n"
-            << "cardinality:  " << r.cardinality << "\n"
-            << "lambda_min:   " << pdma::format_general(r.lambda_min, 6)
-            << "   (of L + C*Psi, C = " << pdma::format_general(params.pinning_gain, 6) << ")\n"
-            << "rate:         " << pdma::format_general(r.rate, 6)
-            << " 1/s   (Gc * lambda_min, Gc = " << pdma::format_general(params.control_gain, 6)
-            << "; required rho* = " << pdma::format_general(params.rho_star, 6) << ")\n"
-            << "feasible:     " << (r.feasible ? "yes" : "no") << "\n"
-            << "optimal:      "
+  write_answer(std::cout, o.graph, g, solver_name, r, params);
+  std::cout << "optimal:      "
             << (!o.set.empty() ? "n/a (a given set)"
                 : r.optimal    ? "yes (proven)"
                                : "not proven")
