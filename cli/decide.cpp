@@ -118,20 +118,9 @@ void run_model(const DecideOptions& o) {
                            std::to_string(model.n_agents()));
   pdma::infer::Decider decider(model);
   const pdma::infer::Decision& d = decider.decide(g);
-  PinningResult r;
-  r.pinning = d.pinning;
-  r.cardinality = static_cast<int>(d.pinning.size());
-  r.rate = d.rate;
-  r.lambda_min = d.rate / params.control_gain;
-  r.feasible = d.feasible;
-  r.elapsed_s = d.elapsed_s;
+  const PinningResult r = pdma::infer::as_pinning_result(d, params);
   PinningResult ex;
-  if (o.compare) {
-    if (g.n_agents() > 24)
-      throw pdma::InputError(o.graph + ": " + std::to_string(g.n_agents()) +
-                             " agents: the exact solver of --compare handles at most 24");
-    ex = ExactSolver(params).solve(g);
-  }
+  if (o.compare) ex = ExactSolver(params).solve(g);
   const float threshold = model.threshold();
   if (o.json) {
     nlohmann::json j = result_json(r, "dnn");

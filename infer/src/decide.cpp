@@ -18,6 +18,18 @@
 #include "pdma/pinning/solver.hpp"
 
 namespace pdma::infer {
+
+pinning::PinningResult as_pinning_result(const Decision& d, const pinning::RateParams& params) {
+  pinning::PinningResult r;
+  r.pinning = d.pinning;
+  r.cardinality = static_cast<int>(d.pinning.size());
+  r.rate = d.rate;
+  r.lambda_min = d.rate / params.control_gain;
+  r.feasible = d.feasible;
+  r.optimal = false;
+  r.elapsed_s = d.elapsed_s;
+  return r;
+}
 namespace {
 
 using Clock = std::chrono::steady_clock;

@@ -96,9 +96,6 @@ py::dict result_dict(const PinningResult& r, const std::string& solver) {
 
 PinningResult solve_graph(const Graph& g, const std::string& solver, const RateParams& params, std::uint64_t seed) {
   const SolverKind kind = parse_solver_kind(solver);
-  if (kind == SolverKind::exact && g.n_agents() > 24)
-    throw InputError("graph: " + std::to_string(g.n_agents()) +
-                     " agents: the exact solver handles at most 24 (use solver=\"ga\")");
   GaSettings ga;
   ga.seed = seed;
   return make_solver(kind, params, ga)->solve(g);
@@ -142,15 +139,7 @@ struct PyDecider {
 // The decoder's figures beside the solver keys (what `pdma decide --model M --json` prints).
 py::dict decision_dict(const PyDecider& d, const pdma::infer::Decision& r) {
   const RateParams& p = d.model->decision();
-  PinningResult pr;
-  pr.pinning = r.pinning;
-  pr.cardinality = static_cast<int>(r.pinning.size());
-  pr.rate = r.rate;
-  pr.lambda_min = r.rate / p.control_gain;
-  pr.feasible = r.feasible;
-  pr.optimal = false;
-  pr.elapsed_s = r.elapsed_s;
-  py::dict out = result_dict(pr, "dnn");
+  py::dict out = result_dict(pdma::infer::as_pinning_result(r, p), "dnn");
   out["certified"] = r.certified;
   out["repaired"] = r.repaired;
   py::list scores;

@@ -119,11 +119,13 @@ def test_solver_name_error_is_the_clis(src, cli):
     assert str(e.value) == cli.error("decide", "--graph", path, "--solver", "simplex")
 
 
-def test_exact_refuses_large_graphs():
+def test_exact_solves_beyond_24_agents_as_the_cli(tmp_path, cli):
     g = pdma.topology.watts_strogatz(25, 4, 0.3, seed=1)
-    with pytest.raises(pdma.InputError, match="25 agents: the exact solver handles at most 24"):
-        pdma.solve(g)
-    assert pdma.solve(g, solver="greedy")["feasible"]
+    path = tmp_path / "g25.json"
+    g.save(path)
+    got = pdma.solve(g)
+    assert got["optimal"] and not got["stopped"]
+    assert without_time(got) == without_time(cli.json("decide", "--graph", path, "--json"))
 
 
 @pytest.mark.parametrize("pins,msg", [

@@ -15,6 +15,7 @@
 #include "pdma/infer/model.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/rate.hpp"
+#include "pdma/pinning/solver.hpp"
 
 namespace pdma::infer {
 
@@ -68,6 +69,10 @@ struct Decision {
   bool repaired = false;         ///< certified decoding changed the thresholded set (added, dropped or searched)
   double elapsed_s = 0.0;        ///< wall time of the decision (forward pass + decoding + rate), seconds
 };
+
+/// A decision in the solvers' result form (cardinality, lambda_min = rate / Gc, feasible; optimal = false), for
+/// reports that print the DNN's answer beside a solver's.
+pinning::PinningResult as_pinning_result(const Decision& d, const pinning::RateParams& params);
 
 class Decider {
  public:
