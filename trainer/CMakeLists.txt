@@ -1,6 +1,6 @@
 # pdma::trainer — the MLP trainer (Eigen + OpenMP) and the evaluation of models on datasets (used by `pdma train`
 # and `pdma evaluate`). Program-internal: not installed.
-set(PDMA_TRAINER_SOURCES src/batches.cpp src/checkpoint.cpp src/config.cpp src/data.cpp src/evaluate.cpp src/export.cpp
+set(PDMA_TRAINER_SOURCES src/augment.cpp src/batches.cpp src/checkpoint.cpp src/config.cpp src/data.cpp src/evaluate.cpp src/export.cpp
   src/targets.cpp src/trainer.cpp)
 add_library(pdma_trainer STATIC ${PDMA_TRAINER_SOURCES})
 add_library(pdma::trainer ALIAS pdma_trainer)

@@ -12,17 +12,29 @@ namespace pdma::trainer::detail {
 
 int thread_count(int requested) { return requested > 0 ? requested : std::max(1, omp_get_max_threads()); }
 
-/// Gathers standardised inputs and targets of samples idx[0..count) into the columns of X and Y.
+/// Gathers standardised inputs and targets of samples idx[0..count) into the columns of X and Y; with `augment`,
+/// each sample is first relabelled by augmentation_permutation(*augment, N, epoch, sample).
 void gather(const TrainingData& data, const std::vector<float>& targets, const std::uint32_t* idx, std::size_t count,
-            const std::vector<float>& mean, const std::vector<float>& inv_std, Matrix<float>& X, Matrix<float>& Y) {
+            const std::vector<float>& mean, const std::vector<float>& inv_std, Matrix<float>& X, Matrix<float>& Y,
+            const TrainerConfig* augment, int epoch) {
   const int d = data.input_size(), n = data.n_agents;
   X.resize(d, static_cast<Eigen::Index>(count));
   Y.resize(n, static_cast<Eigen::Index>(count));
+  std::vector<float> relabelled;
   for (std::size_t j = 0; j < count; ++j) {
     const float* v = data.laplacian.data() + static_cast<std::size_t>(idx[j]) * d;
+    const float* t = targets.data() + static_cast<std::size_t>(idx[j]) * n;
+    float* y = Y.data() + j * n;
+    const std::vector<int> pi = augment ? augmentation_permutation(*augment, n, epoch, idx[j]) : std::vector<int>{};
+    if (!pi.empty()) {
+      relabelled.resize(d);
+      permute_sample(pi, v, t, relabelled.data(), y);
+      v = relabelled.data();
+    } else {
+      std::copy_n(t, n, y);
+    }
     float* x = X.data() + j * d;
     for (int i = 0; i < d; ++i) x[i] = (v[i] - mean[i]) * inv_std[i];
-    std::copy_n(targets.data() + static_cast<std::size_t>(idx[j]) * n, n, Y.data() + j * n);
   }
 }
 

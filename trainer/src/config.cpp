@@ -20,6 +20,14 @@ std::string_view to_string(Schedule s) {
 }
 std::string_view to_string(StopMetric m) { return m == StopMetric::val_loss ? "val_loss" : "val_exact"; }
 std::string_view to_string(TargetKind k) { return k == TargetKind::label ? "label" : "min_cardinality_sets"; }
+std::string_view to_string(Augment a) {
+  switch (a) {
+    case Augment::none: return "none";
+    case Augment::random: return "random";
+    case Augment::dihedral: return "dihedral";
+  }
+  return "?";
+}
 
 }  // namespace
 
@@ -42,6 +50,7 @@ void TrainerConfig::validate() const {
   if (!(test_fraction >= 0 && validation_fraction + test_fraction < 1))
     bad("split.test", "expected >= 0 with validation + test < 1");
   if (!(label_weight >= 0 && label_weight <= 1)) bad("target.label_weight", "expected a value in [0, 1]");
+  if (!(augment_probability >= 0 && augment_probability <= 1)) bad("augment.probability", "expected a value in [0, 1]");
   if (threads < 0 || threads > 1024) bad("threads", "expected 0 (default) .. 1024");
   if (test_vectors < 1 || test_vectors > 1000) bad("test_vectors", "expected 1..1000");
   if (!(threshold > 0 && threshold < 1)) bad("threshold", "expected a value in (0, 1)");
@@ -61,6 +70,7 @@ nlohmann::json TrainerConfig::to_json() const {
           {"early_stopping", {{"metric", to_string(stop_metric)}, {"patience", patience}}},
           {"split", {{"validation", validation_fraction}, {"test", test_fraction}}},
           {"target", {{"kind", to_string(target)}, {"label_weight", label_weight}}},
+          {"augment", {{"permutation", to_string(augment)}, {"probability", augment_probability}}},
           {"seed", seed},
           {"threads", threads},
           {"max_samples", max_samples},
@@ -125,6 +135,16 @@ TrainerConfig TrainerConfig::from_json(const nlohmann::json& j, std::string_view
     c.label_weight = s.get_or("label_weight", c.label_weight);
     s.finish();
   }
+  if (r.has("augment")) {
+    auto s = r.object("augment");
+    const auto kind = s.get<std::string>("permutation");
+    if (kind == "none") c.augment = Augment::none;
+    else if (kind == "random") c.augment = Augment::random;
+    else if (kind == "dihedral") c.augment = Augment::dihedral;
+    else s.fail("permutation", "expected \"none\", \"random\" or \"dihedral\", got \"" + kind + "\"");
+    c.augment_probability = s.get_or("probability", c.augment_probability);
+    s.finish();
+  }
   c.seed = r.get_or<std::uint64_t>("seed", c.seed);
   c.threads = r.get_or("threads", c.threads);
   c.max_samples = r.get_or<std::size_t>("max_samples", c.max_samples);
@@ -145,7 +165,5 @@ TrainerConfig TrainerConfig::from_json(const nlohmann::json& j, std::string_view
 TrainerConfig TrainerConfig::from_file(const std::filesystem::path& path) {
   return from_json(io::read_json_file(path), path.string());
 }
-
-//
 
 }  // namespace pdma::trainer

@@ -30,9 +30,11 @@ struct Metrics {
   std::size_t samples = 0;
 };
 
-/// Gathers standardised inputs and targets of samples idx[0..count) into the columns of X and Y.
+/// Gathers standardised inputs and targets of samples idx[0..count) into the columns of X and Y; with `augment`
+/// (training only), each sample is first relabelled by augmentation_permutation(*augment, N, epoch, sample).
 void gather(const TrainingData& data, const std::vector<float>& targets, const std::uint32_t* idx, std::size_t count,
-            const std::vector<float>& mean, const std::vector<float>& inv_std, Matrix<float>& X, Matrix<float>& Y);
+            const std::vector<float>& mean, const std::vector<float>& inv_std, Matrix<float>& X, Matrix<float>& Y,
+            const TrainerConfig* augment = nullptr, int epoch = 0);
 
 /// Loss (against `targets`), exact-set and per-bit accuracy (against the labels) over `indices`.
 Metrics evaluate_split(const Mlp<float>& net, const TrainingData& data, const std::vector<float>& targets,

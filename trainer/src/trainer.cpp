@@ -124,7 +124,8 @@ TrainResult train(const TrainingData& data_in, const TrainerConfig& config, cons
 #pragma omp parallel for schedule(static, 1) num_threads(std::min(threads, blocks))
       for (int t = 0; t < blocks; ++t) {
         const std::size_t lo = t * kBlock, hi = std::min(b, lo + kBlock);
-        gather(data, targets, order.data() + start + lo, hi - lo, mean, inv_std, Xs[t], Ys[t]);
+        gather(data, targets, order.data() + start + lo, hi - lo, mean, inv_std, Xs[t], Ys[t],
+               config.augment == Augment::none ? nullptr : &config, epoch);
         forward(net, Xs[t], ws[t]);
         loss_part[t] = bce_with_logits<float>(ws[t].Z.back(), Ys[t], scale, ws[t].dZ);
         backward(net, Xs[t], ws[t]);

@@ -53,6 +53,15 @@ enum class TargetKind {
                          ///< feasible sets that contain each agent (soft targets)
 };
 
+/// Relabelling of the agents applied to training samples (a symmetry of (33)-(34): for a permutation pi, the graph
+/// with agent i renamed pi[i] has the optimal sets of the original with the same renaming, at the same lambda_min).
+enum class Augment {
+  none,
+  random,    ///< a uniformly random permutation of the N agents
+  dihedral,  ///< a rotation i -> i + s (mod N), optionally followed by the reflection i -> -i (mod N): the
+             ///< symmetries of the ring lattice of a Watts-Strogatz graph
+};
+
 /// Trainer settings; the JSON form is documented in docs/formats.md ("Trainer configuration").
 struct TrainerConfig {
   std::vector<int> hidden{128, 128};
@@ -71,6 +80,8 @@ struct TrainerConfig {
   double test_fraction = 0.1;          ///< of the unique graphs (held out, evaluated at the end)
   TargetKind target = TargetKind::label;
   double label_weight = 0.5;           ///< min_cardinality_sets only
+  Augment augment = Augment::none;     ///< relabelling of training samples (validation and test are never relabelled)
+  double augment_probability = 1.0;    ///< share of training samples relabelled each epoch (drawn per sample)
   std::uint64_t seed = 1;
   int threads = 0;                     ///< 0 = OpenMP's default
   std::size_t max_samples = 0;         ///< 0 = all
@@ -111,6 +122,16 @@ Split split_by_graph(const TrainingData& data, double validation_fraction, doubl
 /// Per-bit targets for `data` (S x N, row-major) under `kind`. min_cardinality_sets enumerates every set of the
 /// label's cardinality with the Cholesky test (OpenMP over samples).
 std::vector<float> make_targets(const TrainingData& data, TargetKind kind, double label_weight);
+
+/// The relabelling of training sample `sample` in epoch `epoch` (1-based) under `config`: pi[i] is the new index of
+/// agent i, or an empty vector when the sample is left as it is. Drawn from (seed, epoch, sample) only, so it does
+/// not depend on the thread count or the batch order.
+std::vector<int> augmentation_permutation(const TrainerConfig& config, int n_agents, int epoch, std::uint32_t sample);
+
+/// Relabels one sample: `laplacian` is a vectorised Laplacian (pinning::vectorize_laplacian, N(N+1)/2 values),
+/// `per_agent` N values (a label or targets); the outputs describe the graph with agent i renamed pi[i].
+void permute_sample(const std::vector<int>& pi, const float* laplacian, const float* per_agent, float* laplacian_out,
+                    float* per_agent_out);
 
 struct TrainResult {
   std::optional<infer::Model> model;  ///< the trained model; empty when the run was interrupted
