@@ -15,7 +15,7 @@ namespace pdma::cli::evaluate_cmd {
 struct EvaluateArgs {
   std::string model, data;
   bool json = false;
-  std::size_t max_samples = 0, latency_samples = 5000, solver_samples = 1000;
+  std::size_t max_samples = 0, latency_samples = 5000, solver_samples = 1000, ga_samples = 20;
   int search_budget = pdma::infer::DecideOptions{}.search_budget;
   int rate_candidates = pdma::infer::DecideOptions{}.rate_candidates;
 };
@@ -27,6 +27,7 @@ void run(const EvaluateArgs& a) {
   EvaluateOptions o;
   o.latency_samples = a.latency_samples;
   o.solver_samples = a.solver_samples;
+  o.ga_samples = a.ga_samples;
   o.certified.search_budget = a.search_budget;
   o.certified.rate_candidates = a.rate_candidates;
   const EvaluationReport r = evaluate(model, data, o);
@@ -44,7 +45,9 @@ const pdma::cli::Registration reg{"evaluate", [](CLI::App& app) {
   sub->add_flag("--json", args->json, "One JSON document instead of the text report");
   sub->add_option("--max-samples", args->max_samples, "Evaluate the first M samples only (0 = all)");
   sub->add_option("--latency-samples", args->latency_samples, "Graphs timed one decision at a time (0 = no timing)");
-  sub->add_option("--solver-samples", args->solver_samples, "Graphs the exact solver is timed on");
+  sub->add_option("--solver-samples", args->solver_samples,
+                  "Graphs the exact solver is timed on (N <= 24, or when every label is proven optimal)");
+  sub->add_option("--ga-samples", args->ga_samples, "Graphs the GA is timed on (GA-labelled datasets)");
   sub->add_option("--search-budget", args->search_budget,
                   "Certified decoding: extra Cholesky checks for the score-guided cardinality search (0 = off)")
       ->check(CLI::Range(0, 1000000));

@@ -1,5 +1,6 @@
 #include "pdma/pinning/rate.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -107,6 +108,37 @@ double RateEvaluator::lambda_min(const std::uint8_t* pinned) {
   if (n_ == 1) return work_(0, 0);
   impl_->eig.compute(work_, Eigen::EigenvaluesOnly);
   return impl_->eig.eigenvalues()(0);
+}
+
+}  // namespace pdma::pinning
+
+namespace pdma::pinning {
+
+int cardinality_lower_bound(const Graph& g, const RateParams& params) {
+  const int n = g.n_agents();
+  const double mu = params.mu_star(), c = params.pinning_gain;
+  const std::vector<int> label = g.component_labels();
+  const int n_comp = n == 0 ? 0 : *std::max_element(label.begin(), label.end()) + 1;
+  const Eigen::MatrixXd lap = g.laplacian();
+  int total = 0;
+  for (int comp = 0; comp < n_comp; ++comp) {
+    std::vector<int> members;
+    for (int i = 0; i < n; ++i)
+      if (label[i] == comp) members.push_back(i);
+    const int w = static_cast<int>(members.size());
+    const int rayleigh = std::max(1, static_cast<int>(std::ceil(mu * w / c * (1.0 - 1e-9))));
+    int weyl = 1;  // lambda_1(L_W) = 0 < mu*
+    if (w > 1) {
+      Eigen::MatrixXd block(w, w);
+      for (int a = 0; a < w; ++a)
+        for (int b = 0; b < w; ++b) block(a, b) = lap(members[a], members[b]);
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(block, Eigen::EigenvaluesOnly);
+      weyl = 0;
+      for (int q = 0; q < w; ++q) weyl += es.eigenvalues()(q) < mu * (1.0 - 1e-9);
+    }
+    total += std::min(w, std::max(rayleigh, weyl));
+  }
+  return total;
 }
 
 }  // namespace pdma::pinning

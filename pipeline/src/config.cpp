@@ -100,6 +100,7 @@ PipelineConfig parse_pipeline_config(const nlohmann::json& j, const std::string&
     c.evaluate.max_samples = e.get_or<std::size_t>("max_samples", c.evaluate.max_samples);
     c.evaluate.latency_samples = e.get_or<std::size_t>("latency_samples", c.evaluate.latency_samples);
     c.evaluate.solver_samples = e.get_or<std::size_t>("solver_samples", c.evaluate.solver_samples);
+    c.evaluate.ga_samples = e.get_or<std::size_t>("ga_samples", c.evaluate.ga_samples);
     c.evaluate.search_budget = e.get_or<int>("search_budget", c.evaluate.search_budget);
     if (c.evaluate.search_budget < 0 || c.evaluate.search_budget > 1000000)
       e.fail("search_budget", "expected 0..1000000");
@@ -193,6 +194,7 @@ nlohmann::json PipelineConfig::to_json() const {
            {{"max_samples", evaluate.max_samples},
             {"latency_samples", evaluate.latency_samples},
             {"solver_samples", evaluate.solver_samples},
+            {"ga_samples", evaluate.ga_samples},
             {"search_budget", evaluate.search_budget},
             {"rate_candidates", evaluate.rate_candidates}}},
           {"simulation",

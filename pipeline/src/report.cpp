@@ -326,7 +326,7 @@ std::string write_report(const ReportContext& c) {
   if (cfg.evaluate.rate_candidates) o << " --rate-candidates " << cfg.evaluate.rate_candidates;
   if (cfg.evaluate.max_samples) o << " --max-samples " << cfg.evaluate.max_samples;
   o << " --latency-samples " << cfg.evaluate.latency_samples << " --solver-samples " << cfg.evaluate.solver_samples
-    << "\n";
+    << " --ga-samples " << cfg.evaluate.ga_samples << "\n";
   for (const auto& spec : cfg.runs) {
     const Stamp* s = find(c, "run:" + spec.name);
     const std::string policy = s ? s->info.value("policy", "") : "";

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "pdma/pinning/rate.hpp"
+#include "pdma/pinning/solver.hpp"
 #include "pdma/pinning/topology.hpp"
 #include "test_util.hpp"
 
@@ -137,4 +138,31 @@ TEST(Rate, MonotoneInThePinningSet) {
       prev = lam;
     }
   }
+}
+
+TEST(CardinalityLowerBound, NeverExceedsTheOptimumAndIsTightOnEasyCases) {
+  // Independent reference: the exact solver's k* (brute force agrees with it to N = 16, test_exact.cpp).
+  const RateParams params;
+  const ExactSolver exact(params);
+  Rng rng(21);
+  int tight = 0, graphs = 0;
+  for (int n : {6, 10, 14}) {
+    for (int t = 0; t < 60; ++t, ++graphs) {
+      const Graph g = t % 2 ? erdos_renyi(n, 0.1 + 0.4 * rng.uniform01(), rng) : watts_strogatz(n, 4, 0.3, rng);
+      const int lb = cardinality_lower_bound(g, params);
+      const int k = exact.solve(g).cardinality;
+      ASSERT_LE(lb, k) << "n " << n << " graph " << t;
+      ASSERT_GE(lb, g.n_components());
+      tight += lb == k;
+    }
+  }
+  EXPECT_GT(tight, 0);
+  // Analytic cases: N isolated agents need N pins; the complete graph K_n has eigenvalues 0, n, ..., n, so with
+  // mu* <= n one pin per ceil(mu* n / C) is the bound.
+  EXPECT_EQ(cardinality_lower_bound(Graph(7), params), 7);
+  Graph k8(8);
+  for (int i = 0; i < 8; ++i)
+    for (int j = i + 1; j < 8; ++j) k8.add_edge(i, j);
+  EXPECT_EQ(cardinality_lower_bound(k8, params), 3);  // ceil(8 / 3)
+  EXPECT_EQ(cardinality_lower_bound(k8, RateParams(30, 1, 30 * 0.5)), 4);  // mu* = 1/2: ceil(8 / 2)
 }

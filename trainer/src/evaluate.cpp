@@ -229,6 +229,23 @@ EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in
   Accumulator acc_raw, acc_cert;
   const bool margins = options.label_margins && n <= 12;
   MarginAccumulator acc_margin(n, model.decision());
+  double bound_sum = 0;
+  std::size_t certified_feasible = 0;
+  std::vector<double> v64(d);
+  auto add_bound = [&](std::span<const float> v, int k_label, const infer::Decision& c) {
+    std::copy(v.begin(), v.end(), v64.begin());
+    const int bound = pinning::cardinality_lower_bound(pinning::graph_from_laplacian_vector(v64.data(), v64.size()),
+                                                       model.decision());
+    auto& b = rep.lower_bound;
+    b.label_mean += k_label;
+    b.label_at_bound += k_label == bound;
+    if (c.feasible) {
+      ++certified_feasible;
+      b.certified_mean += static_cast<double>(c.pinning.size());
+      b.certified_at_bound += static_cast<int>(c.pinning.size()) == bound;
+    }
+    return static_cast<double>(bound);
+  };
   for (std::size_t s = 0; s < S; ++s) {
     std::span<const float> v(data_in.laplacian.data() + s * d, d);
     const std::uint8_t* label = data_in.pinning.data() + s * n;
@@ -239,6 +256,16 @@ EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in
     if (margins && data_in.optimal[s])
       acc_margin.add(v, label, data_in.cardinality[s], same_set(r, label, n), same_set(c, label, n));
     rep.labels_proven += data_in.optimal[s] != 0;
+    bound_sum += add_bound(v, data_in.cardinality[s], c);
+  }
+  if (S > 0) {
+    auto& b = rep.lower_bound;
+    b.samples = S;
+    b.bound_mean = bound_sum / double(S);
+    b.label_mean /= double(S);
+    b.label_at_bound /= double(S);
+    b.certified_mean = certified_feasible ? b.certified_mean / double(certified_feasible) : 0.0;
+    b.certified_at_bound /= double(S);
   }
   rep.raw = acc_raw.done();
   rep.certified = acc_cert.done();
@@ -299,7 +326,10 @@ EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in
       }
       rep.ga_solver = percentiles(std::move(t));
     }
-    const std::size_t E = n <= 20 ? std::min(options.solver_samples, T) : 0;
+    // Unbudgeted exact solves finish quickly to N = 24 on any graph; beyond, only where every label was proven
+    // optimal (the labeller finished these graphs, so timing them ends too).
+    const bool solves_finish = n <= 24 || rep.labels_proven == S;
+    const std::size_t E = solves_finish ? std::min(options.solver_samples, T) : 0;
     if (E > 0) {
       const pinning::ExactSolver solver(model.decision());
       std::vector<double> t(E);
@@ -333,6 +363,12 @@ nlohmann::json to_json(const EvaluationReport& r) {
           {"raw", metrics_json(r.raw)},
           {"certified", metrics_json(r.certified)},
           {"label_margins", margins_json(r.margins)},
+          {"lower_bound", {{"samples", r.lower_bound.samples},
+                           {"bound_mean", r.lower_bound.bound_mean},
+                           {"label_mean", r.lower_bound.label_mean},
+                           {"certified_mean", r.lower_bound.certified_mean},
+                           {"label_at_bound", r.lower_bound.label_at_bound},
+                           {"certified_at_bound", r.lower_bound.certified_at_bound}}},
           {"latency", {{"forward", latency_json(r.forward)},
                        {"certified_decision", latency_json(r.certified_decision)},
                        {"certified_decision_no_rate", latency_json(r.certified_decision_no_rate)},
@@ -363,6 +399,14 @@ std::string to_text(const EvaluationReport& r) {
   row("rate ratio mean", r.raw.rate_ratio_mean, r.certified.rate_ratio_mean);
   row("rate ratio min", r.raw.rate_ratio_min, r.certified.rate_ratio_min);
   row("repaired", r.raw.repaired, r.certified.repaired);
+  if (r.lower_bound.samples) {
+    const auto& b = r.lower_bound;
+    std::snprintf(line, sizeof line,
+                  "\nagainst the proven lower bound on k* (components: Rayleigh and Weyl), mean %.3f pins:\n"
+                  "  label cardinality mean %.3f (at the bound %.4f), certified %.3f (at the bound %.4f)\n",
+                  b.bound_mean, b.label_mean, b.label_at_bound, b.certified_mean, b.certified_at_bound);
+    o << line;
+  }
   o << "\nper label cardinality (raw exact / raw feasible | certified card-optimal / certified exact)\n";
   for (const auto& [k, c] : r.certified.by_cardinality) {
     const auto& rr = r.raw.by_cardinality.at(k);

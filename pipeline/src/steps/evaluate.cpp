@@ -22,6 +22,7 @@ class EvaluateStep final : public Step {
     return {{"max_samples", e.max_samples},
             {"latency_samples", e.latency_samples},
             {"solver_samples", e.solver_samples},
+            {"ga_samples", e.ga_samples},
             {"search_budget", e.search_budget},
             {"rate_candidates", e.rate_candidates}};
   }
@@ -36,6 +37,7 @@ class EvaluateStep final : public Step {
     eo.max_samples = cfg_.evaluate.max_samples;
     eo.latency_samples = cfg_.evaluate.latency_samples;
     eo.solver_samples = cfg_.evaluate.solver_samples;
+    eo.ga_samples = cfg_.evaluate.ga_samples;
     eo.certified.search_budget = cfg_.evaluate.search_budget;
     eo.certified.rate_candidates = cfg_.evaluate.rate_candidates;
     const trainer::EvaluationReport er = trainer::evaluate(model, data, eo);

@@ -34,6 +34,12 @@ double lambda_min(const Graph& g, const PinSet& pins, double pinning_gain);
 /// Gc * lambda_min(L + C * Psi_S).
 double convergence_rate(const Graph& g, const PinSet& pins, const RateParams& params);
 
+/// A proven lower bound on the optimal cardinality k* of (33)-(34): the sum over the connected components W of
+/// max(ceil(mu* |W| / C), #{eigenvalues of L_W below mu*}). The first term is the Rayleigh quotient of W's indicator
+/// (lambda_min <= C |S & W| / |W|), the second Weyl's inequality for a rank-q update (lambda_min(L_W + C Psi) <=
+/// lambda_{q+1}(L_W) for q pins). Both hold with a relative slack 1e-9 that can only weaken them.
+int cardinality_lower_bound(const Graph& g, const RateParams& params);
+
 /// Allocation-free feasibility and rate checks on one N, for hot loops (solvers, certified inference).
 /// Not thread-safe: one per thread (a copy owns workspaces of its own).
 class RateEvaluator {

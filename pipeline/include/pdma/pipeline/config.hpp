@@ -29,6 +29,7 @@ struct EvaluateSettings {
   std::size_t max_samples = 0;          ///< 0 = every test sample
   std::size_t latency_samples = 5000;   ///< graphs timed one decision at a time
   std::size_t solver_samples = 1000;    ///< graphs the exact solver is timed on
+  std::size_t ga_samples = 20;          ///< graphs the GA is timed on (GA-labelled test sets)
   /// Certified decoding: score-guided search budget (0 = off); the inference library's default.
   int search_budget = infer::DecideOptions{}.search_budget;
   /// Certified decoding: same-cardinality rate search (0 = off); the inference library's default.

@@ -66,6 +66,17 @@ struct LabelMargins {
   double mean_feasible_sets = 0;     ///< mean number of feasible sets of size k* (the label included)
 };
 
+/// Cardinalities against a proven lower bound on k* (pinning::cardinality_lower_bound): what can be said without
+/// the optimum, e.g. where the labels come from the GA or a budgeted exact search.
+struct BoundComparison {
+  std::size_t samples = 0;
+  double bound_mean = 0;            ///< mean lower bound
+  double label_mean = 0;            ///< mean label cardinality
+  double certified_mean = 0;        ///< mean certified cardinality (feasible decisions)
+  double label_at_bound = 0;        ///< share of labels whose cardinality equals the bound (proven minimal)
+  double certified_at_bound = 0;    ///< share of certified decisions at the bound
+};
+
 /// Latency percentiles in seconds.
 struct Latency {
   std::size_t samples = 0;
@@ -80,12 +91,15 @@ struct EvaluationReport {
   std::size_t labels_proven = 0;
   DecodingMetrics raw, certified;
   LabelMargins margins;
+  BoundComparison lower_bound;
   Latency forward;                    ///< the network alone
   Latency certified_decision;         ///< decide(graph): forward + certified decoding + rate
   Latency certified_decision_no_rate; ///< the same without the eigen-solve for the rate
   Latency raw_decision;               ///< forward + threshold + one Cholesky check + rate
   double batch_decisions_per_s = 0;   ///< decide_batch, certified, with rate
-  Latency exact_solver;               ///< pinning::ExactSolver::solve on the same graphs (N <= 20 only)
+  /// pinning::ExactSolver::solve on the first solver_samples of the timed graphs: for N <= 24, or at any N when
+  /// every evaluated label is proven optimal (an unbudgeted solve of an unproven graph may not end).
+  Latency exact_solver;
   /// pinning::GaSolver::solve (default GaSettings, the datasets' GA) on the first graphs, when the dataset was
   /// labelled by the GA (at most ga_samples graphs: a GA run takes ~0.1-1 s at N = 30).
   Latency ga_solver;
