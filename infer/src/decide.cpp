@@ -101,6 +101,7 @@ class Decider::Impl {
   double lambda_min_from(const std::uint8_t* mask, double lower, bool certify);
   bool drop_pass(std::uint8_t* mask, int& count) noexcept;
   void rank_mask(std::uint32_t ranks, std::uint8_t* mask) const noexcept;
+  void set_window(int cardinality) noexcept;
   void find_components() noexcept;
   void count_component_bound() noexcept;
   /// Lower bound on the size of every feasible set of the current graph (find_components() computes it).
@@ -127,9 +128,11 @@ class Decider::Impl {
   bool lambda_certified_ = false;  // lambda_ carries the bracket certificate (else finish() tests it)
   // Inverse iteration (lambda_min_from): the matrix L + C Psi, two LDL^T factors, two vectors.
   std::vector<double> amat_, fac_a_, fac_b_, vec_u_, vec_w_;
-  // Subsets of the top `search_ranks_` ranks as bit masks of ranks, per cardinality, by rank sum (then
-  // lexicographic): subsets_[c] for c = 0..search_ranks_. Built in the constructor.
+  // Subsets of `search_ranks_` consecutive ranks as bit masks, per cardinality, by rank sum (then lexicographic):
+  // subsets_[c] for c = 0..search_ranks_. Built in the constructor. Bit b of a candidate is rank rank_base_ + b;
+  // ranks below rank_base_ are pinned in every candidate, ranks past the window in none (set_window()).
   int search_ranks_ = 0;
+  int rank_base_ = 0;
   std::vector<std::vector<std::uint32_t>> subsets_;
   // Connected components of the current graph (labels, and the agents of each) for pruning the searches.
   std::vector<int> comp_, comp_stack_, comp_first_, comp_next_;
@@ -149,7 +152,8 @@ class Decider::Impl {
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
   double inv_shift_ = 0.0;
-  std::vector<std::uint32_t> comp_ranks_;  // per component: the ranks of its agents, as a bit mask
+  std::vector<std::uint32_t> comp_ranks_;  // per component: the window bits of its agents
+  std::vector<std::uint8_t> comp_fixed_;   // per component: pinned below the window
   Decision decision_;
 };
 
@@ -180,8 +184,18 @@ double Decider::Impl::lambda_min_from(const std::uint8_t* mask, double lower, bo
 
 void Decider::Impl::rank_mask(std::uint32_t ranks, std::uint8_t* mask) const noexcept {
   for (int i = 0; i < n_; ++i) mask[i] = 0;
-  for (int r = 0; ranks != 0; ++r, ranks >>= 1)
+  for (int r = 0; r < rank_base_; ++r) mask[order_[r]] = 1;
+  for (int r = rank_base_; ranks != 0; ++r, ranks >>= 1)
     if (ranks & 1u) mask[order_[r]] = 1;
+}
+
+void Decider::Impl::set_window(int cardinality) noexcept {
+  // Sets of `cardinality` pins: the top ranks fixed, the last ~search_ranks_ / 2 pins varied over the window. While
+  // N <= search_ranks_ the window is every rank (base 0).
+  rank_base_ = n_ > search_ranks_ ? std::min(std::max(0, cardinality - search_ranks_ / 2), n_ - search_ranks_) : 0;
+  for (int q = 0; q < n_comp_; ++q) comp_ranks_[q] = 0, comp_fixed_[q] = 0;
+  for (int r = 0; r < rank_base_; ++r) comp_fixed_[comp_[order_[r]]] = 1;
+  for (int b = 0; b < search_ranks_; ++b) comp_ranks_[comp_[order_[rank_base_ + b]]] |= 1u << b;
 }
 
 void Decider::Impl::find_components() noexcept {
@@ -297,6 +311,7 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   comp_stack_.assign(n_, 0);
   comp_next_.assign(n_, 0);
   comp_ranks_.assign(n_, 0u);
+  comp_fixed_.assign(n_, 0);
   lapc_.assign(amat_.size(), 0.0);
   binv_.assign(amat_.size(), 0.0);
   xinv_.assign(amat_.size(), 0.0);
@@ -436,20 +451,20 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
   if (!add_drop(out, count)) return !Tests::needs_certificate;  // all agents miss rho*: never certified
   bool searched = false;  // a set chosen by the oracle
   if (options_.search_budget > 0 || options_.rate_candidates > 0) {
-    for (int q = 0; q < n_comp_; ++q) comp_ranks_[q] = 0;
-    for (int r = 0; r < search_ranks_; ++r) comp_ranks_[comp_[order_[r]]] |= 1u << r;
     const auto hits = [this](std::uint32_t ranks) {  // a pin in every component
       for (int q = 0; q < n_comp_; ++q)
-        if ((ranks & comp_ranks_[q]) == 0) return false;
+        if (!comp_fixed_[q] && (ranks & comp_ranks_[q]) == 0) return false;
       return true;
     };
     long long budget = options_.search_budget;
     if (budget > 0 && count > component_bound()) {
       if (!tests.begin_cardinality()) return false;
       const int lower = std::max(component_bound(), eigenvalues_below(lap_.data(), n_, shift_, chol_.data()));
-      for (int cc = std::min(count - 1, search_ranks_); cc >= lower && budget > 0; --cc) {
+      const int top = n_ > search_ranks_ ? count - 1 : std::min(count - 1, search_ranks_);
+      for (int cc = top; cc >= lower && budget > 0; --cc) {
         bool found = false;
-        for (const std::uint32_t ranks : subsets_[cc]) {
+        set_window(cc);
+        for (const std::uint32_t ranks : subsets_[cc - rank_base_]) {
           if (budget <= 0) break;
           if (!hits(ranks)) continue;
           --budget;
@@ -471,17 +486,21 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
       lambda_certified_ = false;
       for (int i = 0; i < n_; ++i) best_[i] = mask[i];
       bool changed = false;
-      if (count <= search_ranks_) {
-        std::uint32_t own = 0;  // the incumbent's ranks; `outside`: it pins an agent of rank >= search_ranks_
+      set_window(count);
+      if (count - rank_base_ <= search_ranks_) {
+        // The incumbent's window bits; `outside`: it is no candidate (an agent past the window pinned, or one below
+        // it not pinned).
+        std::uint32_t own = 0;
         bool outside = false;
-        for (int r = 0; r < n_; ++r)
-          if (mask[order_[r]]) {
-            if (r < search_ranks_) own |= 1u << r;
-            else outside = true;
-          }
+        for (int r = 0; r < n_; ++r) {
+          const bool pinned = mask[order_[r]] != 0;
+          if (r < rank_base_) outside = outside || !pinned;
+          else if (r < rank_base_ + search_ranks_) own |= pinned ? 1u << (r - rank_base_) : 0u;
+          else outside = outside || pinned;
+        }
         if (!tests.begin_rate(lambda_ + 1e-12 * std::max(1.0, lambda_))) return false;
         int tested = 0;
-        for (const std::uint32_t ranks : subsets_[count]) {
+        for (const std::uint32_t ranks : subsets_[count - rank_base_]) {
           if (tested >= options_.rate_candidates) break;
           if ((ranks == own && !outside) || !hits(ranks)) continue;
           ++tested;
@@ -635,8 +654,8 @@ int Decider::Impl::factor_unpinned(const int* d, int m) noexcept {
 int Decider::Impl::unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept {
   // Lowest score first: the agents that stay unpinned across the candidates lead, so their LDL^T rows are shared.
   int m = 0;
-  for (int r = n_ - 1; r >= 0; --r)
-    if (r >= search_ranks_ || !((ranks >> r) & 1u)) d[m++] = order_[r];
+  for (int r = n_ - 1; r >= rank_base_; --r)
+    if (r >= rank_base_ + search_ranks_ || !((ranks >> (r - rank_base_)) & 1u)) d[m++] = order_[r];
   return m;
 }
 

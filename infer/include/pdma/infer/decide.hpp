@@ -39,13 +39,15 @@ struct DecideOptions {
   /// Score-guided cardinality search after the add/drop pass: the most extra Cholesky checks spent on sets smaller
   /// than the add/drop result, one pin fewer first, then fewer while sets are found, never below the proven lower
   /// bound max(sum over components W of ceil(mu* |W| / C), number of Laplacian eigenvalues below mu*): a set of
-  /// that size ends the search without a check (2 of 3 graphs of the n10 distribution). At each cardinality the
-  /// subsets of the top-scored agents in order of rank sum (0 disables it). The default meets the certified
+  /// that size ends the search without a check (2 of 3 graphs of the n10 distribution). At each cardinality c the
+  /// candidates, in order of rank sum, pin the top-scored agents and vary the rest over a window of 12 ranks: for
+  /// N <= 12 the window is every agent (all subsets of size c); beyond, the top c - 6 ranks are pinned (at most
+  /// N - 12) and the remaining pins chosen among the next 12 (0 disables it). The default meets the certified
   /// targets on the n10 test set (cardinality-optimal >= 99%, rate ratio >= 0.99); 0 and 0 give the
   /// fastest decision (docs/performance.md).
   int search_budget = 128;
   /// Rate search once the cardinality is settled: up to this many other sets of that cardinality, built from the
-  /// top-scored agents in order of rank sum, are tested for a larger lambda_min (a Cholesky test of
+  /// top-scored agents in order of rank sum (the same window), are tested for a larger lambda_min (a Cholesky test of
   /// L + C Psi - lambda_best I each; an inverse iteration only when one wins); the fastest is kept (0 disables it).
   /// Raises the rate towards the optimum of (34).
   int rate_candidates = 12;
