@@ -1,0 +1,698 @@
+// Test-only reference: a verbatim copy of the exact solver (pinning/src/exact.cpp) as it was before the search was
+// made faster at N = 20-40, under another name. tests/pinning/test_exact_equivalence.cpp and the equivalence
+// program hold the library's solver to it (same set, cardinality, flags and bounds; lambda_min to 1e-12).
+// Exact solver for (33)-(34) by a depth-first search over pin/no-pin decisions with an incremental (right-looking)
+// LDL^T elimination. See docs/pinning.md for the argument that the result is optimal.
+//
+// M_S(t) = L + C Psi_S - t I. Agents are decided in the order 0..N-1; after agents 0..i-1 are eliminated, the Schur
+// complement T_i depends on later pins only through +C on their diagonal, so each search node costs one rank-one
+// update. A non-positive pivot means the leading block is not positive definite, hence lambda_min(M_S) <= t for every
+// completion (Cauchy interlacing), and the subtree is cut; a Schur-diagonal look-ahead and a Rayleigh-quotient bound
+// cut more, and are evaluated on a child's diagonal before its rank-one update is paid for. For each cardinality k
+// (from a Rayleigh lower bound upwards) the search runs with t = mu* (1 - 1e-12); the first set reached is feasible
+// and k* = k. The search then continues in the same order with t a certified lower bound on the incumbent's
+// lambda_min (lambda (1 - 1e-14), certified by the very factorisation that refactors the path): a later leaf
+// replaces the incumbent only when it is better by more than the tie tolerance (1e-12 relative), decided at the leaf
+// from an inverse-iteration upper bound, which is the tie rule (lexicographically smallest agent list) because sets
+// of one size are visited in lexicographic order (pin branch first).
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+// No auto-vectorisation in this file. Its loops run over the trailing agents of a row (1-19 at N <= 20, ~3 on
+// average at N = 10), and GCC's -O3 vectorised versions (alias checks, peeling, epilogue) cost more than they save
+// (instruction counts in docs/benchmarks/2026-12-13-to-18-performance.md). Set before the kernels of
+// detail/ldlt.hpp are included, so their copies here (the leaf's LDL^T solve, the polish) are compiled the same way.
+// Floating-point results are unchanged (no reassociation either way).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("no-tree-vectorize")
+#endif
+
+#include "pdma/pinning/detail/ldlt.hpp"
+#include "exact_reference.hpp"
+
+namespace pdma::pinning::reference {
+
+namespace {
+
+class ExactSearch {
+ public:
+  /// Loads a graph; storage is reused between calls (one search object per thread), so a warm solve allocates
+  /// nothing here.
+  void reset(const Graph& g, const RateParams& p) {
+    n_ = g.n_agents();
+    nn_ = static_cast<std::size_t>(n_) * n_;
+    c_ = p.pinning_gain;
+    mu_feasible_ = detail::feasibility_shift(p);
+    for (auto* v : {&a_, &lcol_, &w_, &wcol_}) v->resize(nn_);
+    t_mats_.resize(nn_ * (n_ + 1));
+    diag_.resize(nn_ + n_);
+    complete_.assign(n_ + 1, 0);
+    for (auto* v : {&d_, &x_, &y_}) v->resize(n_);
+    sum_.resize(n_ + 1);
+    s_.assign(n_, 0);
+    best_.assign(n_, 0);
+    comp_of_.assign(n_, -1);
+    comp_last_.assign(n_, -1);
+    comp_pins_.assign(n_, 0);
+    edges_.clear();
+    nodes_ = eigen_solves_ = certificates_ = 0;
+    best_lambda_ = 0.0;
+    std::fill(a_.begin(), a_.end(), 0.0);
+    for (int i = 0; i < n_; ++i) {
+      a_[idx(i, i)] = static_cast<double>(g.degree(i));
+      for (int j = i + 1; j < n_; ++j)
+        if (g.has_edge(i, j)) {
+          a_[idx(i, j)] = a_[idx(j, i)] = -1.0;
+          edges_.push_back({i, j});
+        }
+    }
+    // Connected components (labels in order of each component's smallest position), by breadth-first sweeps on
+    // neighbour bit masks (N <= 64).
+    std::uint64_t nbr[64] = {};
+    for (const Link& e : edges_) {
+      nbr[e.u] |= std::uint64_t{1} << e.v;
+      nbr[e.v] |= std::uint64_t{1} << e.u;
+    }
+    n_comp_ = 0;
+    std::uint64_t open = n_ == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n_) - 1;
+    while (open) {
+      std::uint64_t comp = open & (~open + 1), frontier = comp;  // the lowest open position
+      while (frontier) {
+        std::uint64_t next = 0;
+        for (std::uint64_t f = frontier; f; f &= f - 1) next |= nbr[std::countr_zero(f)];
+        frontier = next & ~comp;
+        comp |= frontier;
+      }
+      for (std::uint64_t f = comp; f; f &= f - 1) comp_of_[std::countr_zero(f)] = n_comp_;
+      open &= ~comp;
+      ++n_comp_;
+    }
+    for (int i = 0; i < n_; ++i) comp_last_[comp_of_[i]] = i;
+    for (int i = 0; i < n_; ++i)  // the strict upper triangle of T_0 = L - t I
+      for (int j = i + 1; j < n_; ++j) tmat(0)[idx(i, j)] = a_[idx(i, j)];
+  }
+
+  /// Stops the search (stopped() then true) once it has visited more than `node_limit` nodes (0 = no limit) or
+  /// `time_limit_s` seconds have passed since `t0` (0 = no limit; the clock is read every 256 nodes).
+  void set_budget(std::int64_t node_limit, double time_limit_s, std::chrono::steady_clock::time_point t0) {
+    node_limit_ = node_limit;
+    time_limit_s_ = time_limit_s;
+    t0_ = t0;
+    stopped_ = false;
+    next_check_ = node_limit > 0 || time_limit_s > 0.0 ? nodes_ + 1 : std::numeric_limits<std::int64_t>::max();
+  }
+  bool stopped() const { return stopped_; }
+  /// Scratch for the caller: the smallest feasible set known while a budgeted search runs (storage reused).
+  std::vector<std::uint8_t>& known_set() { return known_; }
+
+  int n_components() const { return n_comp_; }
+  std::int64_t nodes() const { return nodes_; }
+  std::int64_t eigen_solves() const { return eigen_solves_ + certificates_; }
+
+  /// A lower bound on k*: the Rayleigh quotient of the indicator x of a component W gives
+  /// lambda_min <= (x^T L x + C |S & W|) / |W| = C |S & W| / |W|, so W needs at least mu* |W| / C pins.
+  int cardinality_lower_bound() const {
+    int k = 0;
+    for (int c = 0; c < n_comp_; ++c) {
+      int w = 0;
+      for (int i = 0; i < n_; ++i) w += comp_of_[i] == c;
+      // Smallest integer q >= 1 with C q / |W| >= mu_feasible, with a relative slack that can only weaken it.
+      const double q = mu_feasible_ * w / c_ * (1.0 - 1e-9);
+      k += std::max(1, static_cast<int>(std::ceil(q)));
+    }
+    return std::min(k, n_);
+  }
+
+  /// Searches the k-sets; true when one is feasible (then best_set() / best_lambda() hold the optimum of size k).
+  bool run(int k) {
+    first_only_ = false;
+    return search(k);
+  }
+
+  /// Searches the k-sets for any feasible one and stops at the first (then in best_mask()); false when there is
+  /// none (an exhaustive refutation).
+  bool run_first(int k) {
+    first_only_ = true;
+    return search(k);
+  }
+
+  /// S (pinned[i] != 0 for agent i) is feasible: L + C Psi_S - mu* (1 - 1e-12) I positive
+  /// definite, by the same LDL^T test as the search. Uses the scratch matrix.
+  bool feasible(const std::uint8_t* pinned) {
+    for (int i = 0; i < n_; ++i)
+      for (int j = 0; j <= i; ++j)
+        w_[idx(i, j)] = a_[idx(i, j)] + (i == j ? (pinned[i] ? c_ : 0.0) - mu_feasible_ : 0.0);
+    return detail::ldl_positive_definite(w_.data(), n_);
+  }
+
+  const std::vector<std::uint8_t>& best_mask() const { return best_; }
+
+ private:
+  bool search(int k) {
+    k_ = k;
+    found_ = false;
+    cut_ = n_;
+    std::fill(comp_pins_.begin(), comp_pins_.end(), 0);
+    set_threshold(mu_feasible_);
+    if (root_viable(k)) dfs(0, 0);
+    return found_;
+  }
+
+ public:
+
+  PinSet best_set() const {
+    PinSet s;
+    s.reserve(static_cast<std::size_t>(k_));
+    for (int i = 0; i < n_; ++i)
+      if (best_[i]) s.push_back(i);
+    return s;
+  }
+  double best_lambda() const { return best_lambda_; }
+
+  /// An upper bound on lambda_min(L + C Psi_S) over every k-set S: Weyl's inequality for the rank-k positive
+  /// semidefinite update C Psi_S gives lambda_1(L + C Psi_S) <= lambda_{k+1}(L) (k < N), and the Rayleigh quotient
+  /// of the all-ones vector gives <= C k / N (L's rows sum to zero). With a relative slack 1e-9 for the eigen-solve.
+  double lambda_upper_bound(int k) {
+    double ub = c_ * k / n_;
+    if (k < n_ && n_ > 1) {
+      ++eigen_solves_;
+      Eigen::MatrixXd m(n_, n_);
+      for (int i = 0; i < n_; ++i)
+        for (int j = 0; j < n_; ++j) m(i, j) = a_[idx(i, j)];
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m, Eigen::EigenvaluesOnly);
+      ub = std::min(ub, es.eigenvalues()(k));
+    }
+    return ub * (1.0 + 1e-9) + 1e-12;
+  }
+
+  /// lambda_min(L + C Psi_S) by the symmetric eigen-solver (the reference; used as a fallback only).
+  double lambda_of(const std::vector<std::uint8_t>& s) {
+    ++eigen_solves_;
+    if (n_ == 1) return a_[0] + (s[0] ? c_ : 0.0);
+    Eigen::MatrixXd m(n_, n_);
+    for (int i = 0; i < n_; ++i)
+      for (int j = 0; j < n_; ++j) m(i, j) = a_[idx(i, j)] + (i == j && s[i] ? c_ : 0.0);
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m, Eigen::EigenvaluesOnly);
+    return es.eigenvalues()(0);
+  }
+
+ private:
+  struct Link {
+    int u, v;
+  };
+
+  std::size_t idx(int i, int j) const { return static_cast<std::size_t>(i) * n_ + j; }
+  double* tmat(int depth) { return t_mats_.data() + static_cast<std::size_t>(depth) * nn_; }
+  double* diag(int depth) { return diag_.data() + static_cast<std::size_t>(depth) * n_; }
+  const double* diag(int depth) const { return diag_.data() + static_cast<std::size_t>(depth) * n_; }
+
+  // T_0 = L - t I. T_i is the Schur complement of M_S(t) after eliminating agents 0..i-1; a pin on agent j >= i
+  // only adds C to T_i(j, j), so T_i does not depend on pins of agents >= i. Storage: the diagonal T_i(j, j) in
+  // diag(i)[j]; the strict upper triangle row-major in tmat(i) (row j holds T_i(j, l) for l > j). A node at
+  // depth i needs only T_i's diagonal and row i (its children's tests and its own elimination); rows i+1.. are
+  // formed when the search descends from it (complete_rows), so a node whose children are all cut never pays
+  // for them.
+  // T_0's off-diagonal part is L's whatever t (written once per graph, in reset()).
+  void set_threshold(double t) {
+    t_ = t;
+    double* d0 = diag(0);
+    for (int i = 0; i < n_; ++i) d0[i] = a_[idx(i, i)] - t;
+    complete_[0] = 1;
+    sum_[0] = -t * n_;  // the rows of L sum to zero
+  }
+
+  // Rows i+1..N-1 of T_i from T_{i-1} (complete) and agent i-1's factor column: row r of T_i is row r of T_{i-1}
+  // minus T_{i-1}(i-1, r) times the column — the operations of a right-looking update, in the same order.
+  void complete_rows(int i) {
+    complete_[i] = 1;
+    const double* src = tmat(i - 1);
+    double* dst = tmat(i);
+    const double* col = &lcol_[idx(i - 1, 0)];
+    const double* pivot_row = src + idx(i - 1, 0);
+    for (int r = i + 1; r < n_; ++r) {
+      const double f = pivot_row[r];
+      const double* sr = src + idx(r, 0);
+      double* o = dst + idx(r, 0);
+      for (int l = r + 1; l < n_; ++l) o[l] = sr[l] - f * col[l];
+    }
+  }
+
+  // Eliminates agent i with pivot d > 0 (T_i(i, i), plus C when pinned): T_{i+1} = T_i - T_i(:, i) T_i(i, :) / d
+  // on rows/columns > i, keeping the LDL^T factor column of agent i. Forms T_{i+1}'s diagonal and row i+1 only
+  // (the rest when the search descends below i+1); completes T_i first if needed. The sum of T_{i+1}'s entries
+  // follows without a pass over them: sum(T_i restricted to > i) - r^2 / d with r the off-diagonal sum of
+  // column i.
+  void eliminate(int i, double d) {
+    if (!complete_[i]) complete_rows(i);
+    const double* row = tmat(i) + idx(i, 0);
+    const double* di = diag(i);
+    double* dn = diag(i + 1);
+    double* col = &lcol_[idx(i, 0)];
+    d_[i] = d;
+    const double inv = 1.0 / d;
+    double r = 0.0;
+    for (int j = i + 1; j < n_; ++j) {
+      const double v = row[j];
+      col[j] = v * inv;
+      r += v;
+      dn[j] = di[j] - v * col[j];
+    }
+    if (i + 1 < n_) {
+      const double f = row[i + 1];
+      const double* sr = tmat(i) + idx(i + 1, 0);
+      double* o = tmat(i + 1) + idx(i + 1, 0);
+      for (int l = i + 2; l < n_; ++l) o[l] = sr[l] - f * col[l];
+      complete_[i + 1] = 0;
+    }
+    sum_[i + 1] = sum_[i] - di[i] - 2.0 * r - r * r / d;
+  }
+
+  // Inverse iteration at a leaf, where the LDL^T factor of M_S - t I (positive definite, t < lambda_min) is at hand,
+  // from the all-ones vector (lambda_min's eigenvector is positive on a connected component). With
+  // y = (M_S - t I)^{-1} x, the Rayleigh quotient of y is t + x.y / y.y, an O(N) by-product of the solve (rounding
+  // ~1e-15 relative; the value returned in rho is recomputed exactly as a sum of squares, rayleigh()).
+  // Returns worse when the quotient falls clearly below `bar` (S cannot beat the incumbent), settled when it
+  // has converged (remaining decrease, extrapolated geometrically, below 1e-15 relative), else unsettled.
+  enum class Iter { worse, settled, unsettled };
+  Iter inverse_iteration(double bar, double& rho) {
+    const double inv = 1.0 / std::sqrt(static_cast<double>(n_));
+    for (int i = 0; i < n_; ++i) x_[i] = inv;
+    double prev = 0.0, dprev = 0.0;
+    Iter state = Iter::unsettled;
+    for (int it = 0; it < 24; ++it) {
+      detail::ldlt_solve<0, detail::Storage::columns>(lcol_.data(), d_.data(), n_, x_.data(), y_.data());
+      double xy = 0.0, yy = 0.0;
+      for (int i = 0; i < n_; ++i) {
+        xy += x_[i] * y_[i];
+        yy += y_[i] * y_[i];
+      }
+      if (!(yy > 0.0) || !std::isfinite(yy)) break;
+      const double est = t_ + xy / yy;
+      const double norm = 1.0 / std::sqrt(yy);
+      for (int i = 0; i < n_; ++i) x_[i] = y_[i] * norm;
+      if (est <= bar * (1.0 - 1e-11)) return Iter::worse;  // margin: est carries the solve's rounding
+      if (it > 0) {
+        const double d = prev - est;
+        if (d <= 1e-15 * est) {
+          state = Iter::settled;
+          break;
+        }
+        if (it > 1 && d < dprev) {
+          const double q = d / dprev;
+          if (d * q / (1.0 - q) <= 1e-15 * est) {
+            state = Iter::settled;
+            break;
+          }
+        }
+        dprev = d;
+      }
+      prev = est;
+    }
+    rho = rayleigh(x_.data());
+    return state;
+  }
+
+  // Rayleigh-quotient iteration from x_ (unpivoted LDL^T of M_S - rho I in scratch storage): lowers the upper
+  // bound rho when inverse iteration converged slowly.
+  void polish(double& rho) {
+    for (int i = 0; i < n_; ++i) {  // lower triangle of M_S into w_
+      const double* ai = &a_[idx(i, 0)];
+      double* wi = &w_[idx(i, 0)];
+      for (int j = 0; j < i; ++j) wi[j] = ai[j];
+      wi[i] = ai[i] + (s_[i] ? c_ : 0.0);
+    }
+    for (int it = 0; it < 8; ++it) {
+      // An exactly singular M_S - rho I: rho is an eigenvalue.
+      if (detail::ldlt_factor<0, detail::Pivots::nonzero>(w_.data(), n_, rho, wcol_.data()) < 0) break;
+      detail::ldlt_solve(wcol_.data(), nullptr, n_, x_.data(), y_.data());
+      if (!normalise_into_x()) break;
+      const double next = rayleigh(x_.data());
+      const bool settled = std::abs(next - rho) <= 1e-15 * std::abs(rho);
+      rho = std::min(rho, next);
+      if (settled) break;
+    }
+  }
+
+  // Refactors the current path under threshold t; returns the first agent whose pivot is not positive (N if
+  // none: then M_S - t I is positive definite, i.e. lambda_min(M_S) > t).
+  int refactor_path(double t) {
+    set_threshold(t);
+    for (int i = 0; i < n_; ++i) {
+      const double d = diag(i)[i] + (s_[i] ? c_ : 0.0);
+      if (!(d > 0.0)) return i;
+      eliminate(i, d);
+    }
+    return n_;
+  }
+
+  // x = y / |y|; false when y is not finite or zero.
+  bool normalise_into_x() {
+    double yy = 0.0;
+    for (int i = 0; i < n_; ++i) yy += y_[i] * y_[i];
+    if (!(yy > 0.0) || !std::isfinite(yy)) return false;
+    const double norm = 1.0 / std::sqrt(yy);
+    for (int i = 0; i < n_; ++i) x_[i] = y_[i] * norm;
+    return true;
+  }
+
+  // x^T M_S x for a unit vector x, as a sum of non-negative terms: sum over links (x_u - x_v)^2 + C sum_S x_i^2.
+  double rayleigh(const double* x) const {
+    double q = 0.0;
+    for (const Link& e : edges_) {
+      const double dx = x[e.u] - x[e.v];
+      q += dx * dx;
+    }
+    double p = 0.0;
+    for (int i = 0; i < n_; ++i)
+      if (s_[i]) p += x[i] * x[i];
+    return q + c_ * p;
+  }
+
+  // A leaf: S is a k-set with lambda_min(M_S) > t. It replaces the incumbent only when better by more than the
+  // tie tolerance (sets are met in lexicographic order, so the earlier set wins ties). The threshold then becomes
+  // a certified lower bound on lambda_min(S): the search keeps every set that could beat it by more than the
+  // tolerance and decides near-ties here, at the leaves.
+  [[gnu::noinline]] void leaf() {
+    if (first_only_) {  // any feasible k-set settles the question: stop the whole search (cut_ < every depth)
+      found_ = true;
+      best_ = s_;
+      cut_ = -1;
+      return;
+    }
+    double rho = 0.0;
+    // Sets not better than the incumbent by more than the tolerance change nothing (rho >= lambda_min(S)).
+    const double bar = found_ ? best_lambda_ * (1.0 + detail::kRelTol) : 0.0;
+    const Iter state = inverse_iteration(bar, rho);
+    if (state == Iter::worse || (found_ && rho <= bar)) return;
+    if (state == Iter::unsettled) {
+      polish(rho);
+      if (found_ && rho <= bar) return;
+    }
+    const double t_old = t_;
+    // Certificate lambda_min(S) > rho (1 - 1e-14), written straight into the path as the new threshold.
+    ++certificates_;
+    int f = refactor_path(rho * (1.0 - 1e-14));
+    double lam = rho;
+    if (f < n_) {  // not certified: the eigen-solver decides
+      lam = lambda_of(s_);
+      if (found_ && lam <= best_lambda_ * (1.0 + detail::kRelTol)) {
+        f = refactor_path(t_old);  // S passed t_old: the old path comes back (f = N)
+        cut_ = std::min(f, n_ - 1);
+        return;
+      }
+      f = refactor_path(lam * (1.0 + detail::kRelTol));
+    }
+    found_ = true;
+    best_ = s_;
+    best_lambda_ = lam;
+    cut_ = std::min(f, n_ - 1);
+  }
+
+  // Necessary conditions for the trailing block after eliminating agent i with pivot d to complete to a positive
+  // definite matrix with `need` more pins among agents > i, from T_{i+1}'s diagonal and entry sum alone (computed
+  // exactly as eliminate() would), so that a child that fails them costs O(N), not a rank-one update:
+  //  - look-ahead: Schur-complement diagonals only fall as agents are eliminated, so an agent j with
+  //    T_{i+1}(j, j) <= 0 can only be a positive pivot if pinned; more such agents than pins left, or one that a
+  //    pin cannot lift, ends the branch;
+  //  - Rayleigh quotient of T_{i+1} + C Psi at the all-ones vector: at most sum(T_{i+1}) + C * need, which must be
+  //    positive.
+  bool child_viable(int i, double d, int need) const {
+    if (i + 1 == n_) return true;  // the child is a leaf
+    const double* row = t_mats_.data() + static_cast<std::size_t>(i) * nn_ + idx(i, 0);
+    const double* di = diag(i);
+    const double inv = 1.0 / d;
+    double r = 0.0;
+    for (int j = i + 1; j < n_; ++j) r += row[j];
+    if (!(sum_[i] - di[i] - 2.0 * r - r * r / d + c_ * need > 0.0)) return false;
+    int forced = 0;
+    for (int j = i + 1; j < n_; ++j) {
+      const double v = row[j];
+      const double djj = di[j] - v * (v * inv);
+      if (djj <= 0.0) {
+        if (djj + c_ <= 0.0 || ++forced > need) return false;
+      }
+    }
+    return true;
+  }
+
+  // Called when nodes_ reaches next_check_ (never without a budget): true, with the search unwinding (cut_ < every
+  // depth, as after a first feasible set), once the budget is spent; else schedules the next check.
+  [[gnu::noinline, gnu::cold]] bool out_of_budget() {
+    if (!stopped_) {
+      const bool nodes_out = node_limit_ > 0 && nodes_ > node_limit_;
+      const bool time_out = time_limit_s_ > 0.0 &&
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count() > time_limit_s_;
+      stopped_ = nodes_out || time_out;
+    }
+    if (stopped_) {
+      cut_ = -1;
+      return true;
+    }
+    // Next check: at the node limit, or in 256 nodes for the clock.
+    next_check_ = time_limit_s_ > 0.0 ? nodes_ + 256 : node_limit_ + 1;
+    if (node_limit_ > 0) next_check_ = std::min(next_check_, node_limit_ + 1);
+    return false;
+  }
+
+  // The same conditions for T_0 = L - t I with k pins to place.
+  bool root_viable(int k) const {
+    const double* d0 = diag(0);
+    int forced = 0;
+    for (int j = 0; j < n_; ++j) {
+      const double djj = d0[j];
+      if (djj <= 0.0) {
+        if (djj + c_ <= 0.0 || ++forced > k) return false;
+      }
+    }
+    return sum_[0] + c_ * k > 0.0;
+  }
+
+  // Agents i.. with `used` pins so far; T_i is valid and passed child_viable / root_viable. Pin branch first, so
+  // k-sets are met in lexicographic order of their agent lists.
+  void dfs(int i, int used) {
+    ++nodes_;
+    if (nodes_ >= next_check_) [[unlikely]] {
+      if (out_of_budget()) return;
+    }
+    if (i == n_) {
+      leaf();
+      return;
+    }
+    const int need = k_ - used;
+    const int remaining = n_ - i;
+    const double* di = diag(i);
+    const int comp = comp_of_[i];
+    // The last agent of a component without a pin must be pinned (a component without a pin has lambda = 0).
+    const bool must_pin = comp_last_[comp] == i && comp_pins_[comp] == 0;
+    if (need > 0 && di[i] + c_ > 0.0 && child_viable(i, di[i] + c_, need - 1)) {
+      s_[i] = 1;
+      ++comp_pins_[comp];
+      eliminate(i, di[i] + c_);
+      dfs(i + 1, used + 1);
+      --comp_pins_[comp];
+      s_[i] = 0;
+      if (cut_ < i) return;
+      if (cut_ == i) cut_ = n_;
+    }
+    // T_i may have been refactored under a raised threshold inside the subtree.
+    if (need < remaining && !must_pin && di[i] > 0.0 && child_viable(i, di[i], need)) {
+      s_[i] = 0;
+      eliminate(i, di[i]);
+      dfs(i + 1, used);
+      if (cut_ == i) cut_ = n_;
+    }
+  }
+
+  int n_ = 0;
+  std::size_t nn_ = 0;
+  double c_ = 0.0;
+  std::vector<double> a_;        // L, row-major (both triangles)
+  std::vector<Link> edges_;      // links u < v (Rayleigh quotients as sums of squares)
+  std::vector<double> t_mats_;   // T_0..T_N along the current path, each N x N (strict upper triangle used)
+  std::vector<double> diag_;     // their diagonals, N values each
+  std::vector<std::uint8_t> complete_;  // complete_[i]: rows i+1.. of T_i formed (row i always is)
+  std::vector<double> lcol_, d_; // LDL^T factor of M_S(t) along the current path: column i at lcol_[i N ..]
+  std::vector<double> sum_;      // sum of all entries of T_i
+  std::vector<std::uint8_t> s_, best_;
+  std::vector<int> comp_last_, comp_of_, comp_pins_;
+  std::vector<double> x_, y_, w_, wcol_;  // vectors; N x N scratch (feasible(), polish())
+  int n_comp_ = 0;
+  int k_ = 0;
+  double t_ = 0.0, mu_feasible_ = 0.0, best_lambda_ = 0.0;
+  bool found_ = false, first_only_ = false;
+  int cut_ = 0;
+  std::int64_t nodes_ = 0, eigen_solves_ = 0, certificates_ = 0;
+  std::int64_t node_limit_ = 0;
+  double time_limit_s_ = 0.0;
+  std::chrono::steady_clock::time_point t0_{};
+  std::int64_t next_check_ = std::numeric_limits<std::int64_t>::max();  // nodes_ at which the budget is checked
+  bool stopped_ = false;
+  std::vector<std::uint8_t> known_;
+};
+
+}  // namespace
+
+namespace {
+
+// Marks the agents of `ids` in `mask` (size n, zeroed here); throws naming `field` on an id out of range or twice.
+void mark_agents(const std::vector<int>& ids, int n, const char* field, std::vector<std::uint8_t>& mask) {
+  mask.assign(static_cast<std::size_t>(n), 0);
+  for (int id : ids) {
+    if (id < 0 || id >= n)
+      throw std::invalid_argument(std::string("ExactHint: field '") + field + "': agent id " + std::to_string(id) +
+                                  " out of range 0..N-1 = 0.." + std::to_string(n - 1) + " (ids are 0-based)");
+    if (mask[id])
+      throw std::invalid_argument(std::string("ExactHint: field '") + field + "': agent id " + std::to_string(id) +
+                                  " listed twice");
+    mask[id] = 1;
+  }
+}
+
+}  // namespace
+
+PinningResult ReferenceExact::solve_impl(const Graph& g, const ExactHint* hint) const {
+  const int n = g.n_agents();
+  if (n < 1) throw std::invalid_argument("ExactSolver: empty graph");
+  if (n > max_agents_)
+    throw std::invalid_argument("ExactSolver: N = " + std::to_string(n) + " exceeds max_agents = " +
+                                std::to_string(max_agents_) + " (use the GA for large graphs)");
+  thread_local std::vector<std::uint8_t> listed, inc;
+  thread_local std::vector<int> order;
+  if (hint) {  // validated before the clock starts: bad ids are the caller's error, whatever the graph
+    mark_agents(hint->priority, n, "priority", listed);
+    mark_agents(hint->incumbent, n, "incumbent", inc);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  // Reused storage (one search object per thread): no allocation per solve once warm. Held through a pointer: with
+  // the object itself thread_local, GCC specialised the search functions to its address, and in the library's
+  // -fPIC build every member access then went through __tls_get_addr.
+  thread_local std::unique_ptr<ExactSearch> storage;
+  if (!storage) storage = std::make_unique<ExactSearch>();
+  ExactSearch& search = *storage;
+  search.reset(g, params_);
+  search.set_budget(budget_.node_limit, budget_.time_limit_s, t0);
+  PinningResult r;
+  bool solved = false;
+  const int k_lb = search.cardinality_lower_bound();
+  int proven_lb = k_lb;  // every size below it is refuted
+  // The smallest feasible set known so far (from the hint or a first-feasible search): the answer of a search that
+  // runs out of budget before its own optimum is found.
+  std::vector<std::uint8_t>& known = search.known_set();
+  int known_k = -1;
+  std::int64_t extra_evals = 0;
+  if (hint && (!hint->priority.empty() || !hint->incumbent.empty())) {
+    // Warm start. An upper bound k_ub on k* comes from the incumbent (if the solver's own test finds it feasible)
+    // or else from the shortest feasible prefix of the priority order; then sizes k_ub - 1, k_ub - 2, ... are
+    // searched for any feasible set (the search stops at the first), down to the first size with none: that
+    // exhaustive refutation refutes every smaller size too (monotonicity), so k* is known without searching the
+    // sizes in between. These searches use the agents' own order: with the priority as the branching order the
+    // refutation took longer on the benchmark graphs (docs/benchmarks/2026-12-13-to-18-performance.md). Size k* is
+    // then searched exactly as without a hint (the tie rule), so the set and lambda_min are the unhinted ones.
+    int k_ub = -1;
+    if (!hint->incumbent.empty()) {
+      ++extra_evals;
+      if (search.feasible(inc.data())) {
+        k_ub = static_cast<int>(hint->incumbent.size());
+        known = inc;
+      }
+    }
+    if (k_ub < 0 && !hint->priority.empty()) {
+      // Shortest feasible prefix of the priority order (unlisted agents after it, in increasing id), by
+      // bisection: feasibility is monotone along the prefixes.
+      order.clear();
+      for (int id : hint->priority) order.push_back(id);
+      for (int i = 0; i < n; ++i)
+        if (!listed[i]) order.push_back(i);
+      thread_local std::vector<std::uint8_t> prefix;
+      prefix.resize(static_cast<std::size_t>(n));
+      auto prefix_feasible = [&](int m) {
+        ++extra_evals;
+        for (int q = 0; q < n; ++q) prefix[order[q]] = q < m;
+        return search.feasible(prefix.data());
+      };
+      if (prefix_feasible(n)) {
+        int lo = std::max(k_lb, 1) - 1, hi = n;  // prefix lo infeasible (k_lb is a lower bound), prefix hi feasible
+        while (hi - lo > 1) {
+          const int mid = (lo + hi) / 2;
+          (prefix_feasible(mid) ? hi : lo) = mid;
+        }
+        k_ub = hi;
+        known.resize(static_cast<std::size_t>(n));
+        for (int q = 0; q < n; ++q) known[order[q]] = q < hi;
+      }
+    }
+    if (k_ub >= 0) {
+      known_k = k_ub;
+      int k = k_ub - 1;
+      while (k >= k_lb && search.run_first(k)) {
+        k_ub = k--;
+        known = search.best_mask();
+        known_k = k_ub;
+      }
+      if (!search.stopped()) {
+        proven_lb = std::max(proven_lb, k + 1);  // size k refuted (or k < k_lb)
+        solved = search.run(k_ub);
+      }
+      // A feasible k_ub-set exists, so the exact search at k_ub succeeds; if rounding at the feasibility boundary
+      // ever made it disagree, the unhinted path below decides.
+    }
+  }
+  for (int k = k_lb; k <= n && !solved && !search.stopped(); ++k) {
+    solved = search.run(k);
+    if (!solved && !search.stopped()) proven_lb = std::max(proven_lb, k + 1);
+  }
+  if (solved) {  // a feasible set of size k* (proven: every smaller size is refuted)
+    r.pinning = search.best_set();
+    r.lambda_min = search.best_lambda();
+    r.feasible = true;
+    r.optimal = !search.stopped();
+  } else if (search.stopped()) {
+    // Out of budget before a feasible set of the current size was found: the smallest known feasible set, else the
+    // degree heuristic's (feasible whenever any set is).
+    if (known_k >= 0) {
+      r.pinning.clear();
+      for (int i = 0; i < n; ++i)
+        if (known[i]) r.pinning.push_back(i);
+      r.lambda_min = search.lambda_of(known);
+      r.feasible = true;
+    } else {
+      const PinningResult d = DegreeSolver(params_).solve(g);
+      r.pinning = d.pinning;
+      r.lambda_min = d.lambda_min;
+      r.feasible = d.feasible;
+      extra_evals += d.evaluations;
+    }
+    r.optimal = false;
+  } else {
+    // Even pinning every agent misses rho* (lambda_min(L + C I) = C < mu*): report the best achievable rate.
+    r.pinning.resize(n);
+    for (int i = 0; i < n; ++i) r.pinning[i] = i;
+    r.lambda_min = search.lambda_of(std::vector<std::uint8_t>(n, 1));
+    r.feasible = false;
+    r.optimal = false;
+  }
+  r.stopped = search.stopped();
+  if (r.optimal || !r.feasible) {
+    r.cardinality_lower_bound = r.feasible ? static_cast<int>(r.pinning.size()) : n + 1;
+    r.lambda_upper_bound = r.lambda_min;
+  } else {
+    r.cardinality_lower_bound = std::min(proven_lb, static_cast<int>(r.pinning.size()));
+    r.lambda_upper_bound = std::max(r.lambda_min, search.lambda_upper_bound(static_cast<int>(r.pinning.size())));
+  }
+  r.cardinality = static_cast<int>(r.pinning.size());
+  r.rate = params_.control_gain * r.lambda_min;
+  r.evaluations = search.nodes() + search.eigen_solves() + extra_evals;
+  r.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace pdma::pinning::reference
