@@ -1,17 +1,31 @@
 // Exact solver for (33)-(34) by a depth-first search over pin/no-pin decisions with an incremental (right-looking)
 // LDL^T elimination. See docs/pinning.md for the argument that the result is optimal.
 //
-// M_S(t) = L + C Psi_S - t I. Agents are decided in the order 0..N-1; after agents 0..i-1 are eliminated, the Schur
+// M_S(t) = L + C Psi_S - t I. Agents are decided in a fixed order; after the first i are eliminated, the Schur
 // complement T_i depends on later pins only through +C on their diagonal, so each search node costs one rank-one
 // update. A non-positive pivot means the leading block is not positive definite, hence lambda_min(M_S) <= t for every
 // completion (Cauchy interlacing), and the subtree is cut; a Schur-diagonal look-ahead and a Rayleigh-quotient bound
-// cut more, and are evaluated on a child's diagonal before its rank-one update is paid for. For each cardinality k
-// (from a Rayleigh lower bound upwards) the search runs with t = mu* (1 - 1e-12); the first set reached is feasible
-// and k* = k. The search then continues in the same order with t a certified lower bound on the incumbent's
-// lambda_min (lambda (1 - 1e-14), certified by the very factorisation that refactors the path): a later leaf
-// replaces the incumbent only when it is better by more than the tie tolerance (1e-12 relative), decided at the leaf
-// from an inverse-iteration upper bound, which is the tie rule (lexicographically smallest agent list) because sets
-// of one size are visited in lexicographic order (pin branch first).
+// cut more, and are evaluated on a child's diagonal before its rank-one update is paid for. Every cut is a proof that
+// no set below it passes t, so a search at threshold t reaches exactly the sets with lambda_min > t (up to the
+// rounding of the pivots), whatever the order of agents and branches. For each cardinality k (from a Rayleigh lower
+// bound upwards) the search runs with t = mu* (1 - 1e-12); the first size with a set reached is k*.
+//
+// The plain search (N <= kPlainMaxAgents) runs in the agents' own order, pin branch first, so sets of one size are
+// met in lexicographic order of their agent lists. Once a set is reached, t becomes a certified lower bound on the
+// incumbent's lambda_min (lambda (1 - 1e-14), certified by the very factorisation that refactors the path): a later
+// leaf replaces the incumbent only when it is better by more than the tie tolerance (1e-12 relative), decided at the
+// leaf from an inverse-iteration upper bound — the record rule, which is the tie rule (lexicographically smallest
+// agent list) because of the visiting order.
+//
+// Above kPlainMaxAgents the same search runs on the graph relabelled in increasing degree, each node visiting first
+// the child with the larger Rayleigh slack, and collects instead: t is held at (best so far) (1 - kCollectWindow), so
+// every set within that window of the final maximum lambda* is reached and stored with its inverse-iteration
+// lambda_min. The stored sets above lambda* (1 - kCollectWindow) (1 + 1e-12) are all the sets there are in that range;
+// sorted by their agent lists they are replayed under the plain search's record rule. The plain search meets the
+// first of them holding at most an incumbent below that range (every earlier set is below it), so that set is its
+// record whenever it clears the range by the tie tolerance, and from there on the plain search's records are
+// decided among the stored sets alone (a set below the range can never beat a record inside it). When the first
+// stored set does not clear the range by the tolerance, the plain search decides.
 #include <algorithm>
 #include <bit>
 #include <chrono>
@@ -39,6 +53,12 @@
 namespace pdma::pinning {
 
 namespace {
+
+// Relative width of the window of near-best sets the collecting search keeps (see ExactSearch::leaf_collect()).
+constexpr double kCollectWindow = 1e-9;
+// Up to this many agents the size-k* search is the plain one in the agents' own order (its lambda_min bits are the
+// golden record); above, the collecting search on the degree-ordered graph (ExactSolver::solve_impl).
+constexpr int kPlainMaxAgents = 16;
 
 class ExactSearch {
  public:
@@ -135,11 +155,28 @@ class ExactSearch {
     return search(k);
   }
 
+  /// Searches the k-sets collecting every set that may lie within kCollectWindow of the best (see leaf_collect()):
+  /// true when one is feasible; candidates() then holds them (agent masks in this search's labels, with an upper
+  /// bound rho on each set's lambda_min, converged to ~1e-15 relative) and best_lambda() their maximum.
+  bool run_collect(int k, double t0 = -1.0) {
+    first_only_ = false;
+    collect_ = true;
+    candidates_.clear();
+    const bool found = search(k, t0);
+    collect_ = false;
+    return found;
+  }
+  struct Candidate {
+    std::uint64_t mask;
+    double rho;
+  };
+  const std::vector<Candidate>& candidates() const { return candidates_; }
+
   /// Searches the k-sets for any feasible one and stops at the first (then in best_mask()); false when there is
   /// none (an exhaustive refutation).
-  bool run_first(int k) {
+  bool run_first(int k, double t0 = -1.0) {
     first_only_ = true;
-    return search(k);
+    return search(k, t0);
   }
 
   /// S (pinned[i] != 0 for agent i) is feasible: L + C Psi_S - mu* (1 - 1e-12) I positive
@@ -153,13 +190,14 @@ class ExactSearch {
 
   const std::vector<std::uint8_t>& best_mask() const { return best_; }
 
+
  private:
-  bool search(int k) {
+  bool search(int k, double t0 = -1.0) {
     k_ = k;
     found_ = false;
     cut_ = n_;
     std::fill(comp_pins_.begin(), comp_pins_.end(), 0);
-    set_threshold(mu_feasible_);
+    set_threshold(t0 > 0 ? t0 : mu_feasible_);
     if (root_viable(k)) dfs(0, 0);
     return found_;
   }
@@ -379,6 +417,10 @@ class ExactSearch {
   // a certified lower bound on lambda_min(S): the search keeps every set that could beat it by more than the
   // tolerance and decides near-ties here, at the leaves.
   [[gnu::noinline]] void leaf() {
+    if (collect_) {
+      leaf_collect();
+      return;
+    }
     if (first_only_) {  // any feasible k-set settles the question: stop the whole search (cut_ < every depth)
       found_ = true;
       best_ = s_;
@@ -412,6 +454,34 @@ class ExactSearch {
     best_ = s_;
     best_lambda_ = lam;
     cut_ = std::min(f, n_ - 1);
+  }
+
+  // A leaf in collecting mode: S is a k-set with lambda_min(M_S) > t. The threshold is kept at (best rho)
+  // (1 - kCollectWindow) and never below mu*: every set whose lambda_min exceeds the final maximum times
+  // (1 - kCollectWindow) passes every cut at all times (each threshold in force is at most that), so it reaches a
+  // leaf and is stored. Sets whose quotient falls clearly below the current window are dropped (they cannot be in
+  // the final window either: the best only rises).
+  void leaf_collect() {
+    const double bar = found_ ? best_lambda_ * (1.0 - kCollectWindow) : 0.0;
+    double rho = 0.0;
+    const Iter state = inverse_iteration(bar, rho);
+    if (state == Iter::worse) return;
+    if (state == Iter::unsettled) polish(rho);
+    if (found_ && rho <= bar) return;
+    std::uint64_t mask = 0;
+    for (int i = 0; i < n_; ++i)
+      if (s_[i]) mask |= std::uint64_t{1} << i;
+    candidates_.push_back({mask, rho});
+    if (found_ && rho <= best_lambda_) return;
+    // A new best. Certificate lambda_min(S) > rho (1 - 1e-13), so rho is within 1e-13 of lambda_min(S) and the
+    // threshold below stays under the maximum; if it fails, the eigen-solver gives lambda_min(S).
+    const double t_old = t_;
+    ++certificates_;
+    if (refactor_path(rho * (1.0 - 1e-13)) < n_) candidates_.back().rho = rho = lambda_of(s_);
+    found_ = true;
+    best_ = s_;
+    best_lambda_ = rho;
+    cut_ = std::min(refactor_path(std::max(t_old, rho * (1.0 - kCollectWindow))), n_ - 1);
   }
 
   // Necessary conditions for the trailing block after eliminating agent i with pivot d to complete to a positive
@@ -490,22 +560,35 @@ class ExactSearch {
     const int comp = comp_of_[i];
     // The last agent of a component without a pin must be pinned (a component without a pin has lambda = 0).
     const bool must_pin = comp_last_[comp] == i && comp_pins_[comp] == 0;
-    if (need > 0 && di[i] + c_ > 0.0 && child_viable(i, di[i] + c_, need - 1)) {
-      s_[i] = 1;
-      ++comp_pins_[comp];
-      eliminate(i, di[i] + c_);
-      dfs(i + 1, used + 1);
-      --comp_pins_[comp];
-      s_[i] = 0;
-      if (cut_ < i) return;
-      if (cut_ == i) cut_ = n_;
+    bool pin_first = true;
+    if (free_order_ && di[i] > 0.0) {
+      // The child with the larger all-ones Rayleigh slack first: pinned iff r^2 > d (d + C), r the off-diagonal
+      // sum of row i of T_i, d = T_i(i, i).
+      const double* row = tmat(i) + idx(i, 0);
+      double r = 0.0;
+      for (int j = i + 1; j < n_; ++j) r += row[j];
+      pin_first = r * r > di[i] * (di[i] + c_);
     }
-    // T_i may have been refactored under a raised threshold inside the subtree.
-    if (need < remaining && !must_pin && di[i] > 0.0 && child_viable(i, di[i], need)) {
-      s_[i] = 0;
-      eliminate(i, di[i]);
-      dfs(i + 1, used);
-      if (cut_ == i) cut_ = n_;
+    for (int pass = 0; pass < 2; ++pass) {
+      if ((pass == 0) == pin_first) {
+        if (need > 0 && di[i] + c_ > 0.0 && child_viable(i, di[i] + c_, need - 1)) {
+          s_[i] = 1;
+          ++comp_pins_[comp];
+          eliminate(i, di[i] + c_);
+          dfs(i + 1, used + 1);
+          --comp_pins_[comp];
+          s_[i] = 0;
+          if (cut_ < i) return;
+          if (cut_ == i) cut_ = n_;
+        }
+      } else if (need < remaining && !must_pin && di[i] > 0.0 && child_viable(i, di[i], need)) {
+        // T_i may have been refactored under a raised threshold inside the other subtree.
+        s_[i] = 0;
+        eliminate(i, di[i]);
+        dfs(i + 1, used);
+        if (cut_ < i) return;
+        if (cut_ == i) cut_ = n_;
+      }
     }
   }
 
@@ -525,7 +608,11 @@ class ExactSearch {
   int n_comp_ = 0;
   int k_ = 0;
   double t_ = 0.0, mu_feasible_ = 0.0, best_lambda_ = 0.0;
-  bool found_ = false, first_only_ = false;
+  bool found_ = false, first_only_ = false, collect_ = false;
+ public:
+  bool free_order_ = false;  // branch order free (not the lexicographic pin-first order)
+ private:
+  std::vector<Candidate> candidates_;
   int cut_ = 0;
   std::int64_t nodes_ = 0, eigen_solves_ = 0, certificates_ = 0;
   std::int64_t node_limit_ = 0;
@@ -611,6 +698,94 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   search.set_budget(budget_.node_limit, budget_.time_limit_s, t0);
   PinningResult r;
   bool solved = false;
+  // The size-k search for the optimum (problem (34) with the tie rule). Up to kPlainMaxAgents agents: the plain
+  // search in the agents' own order. Above: the collecting search (ExactSearch::run_collect) on the graph relabelled
+  // in increasing degree, whose candidates are then replayed in the plain search's order (lexicographic agent
+  // lists) under its record rule; see docs/pinning.md for why the replay gives the plain search's answer.
+  thread_local std::unique_ptr<ExactSearch> perm_storage;
+  ExactSearch* perm = nullptr;
+  thread_local std::vector<int> perm_order;  // perm_order[q]: the agent at position q of the relabelled graph
+  PinSet best_set;
+  double best_lambda = 0.0;
+  auto stopped = [&] { return search.stopped() || (perm && perm->stopped()); };
+  auto optimise = [&](int k) -> bool {
+    if (n <= kPlainMaxAgents) {
+      const bool found = search.run(k);
+      if (found) best_set = search.best_set(), best_lambda = search.best_lambda();
+      return found;
+    }
+    if (!perm) {
+      if (!perm_storage) perm_storage = std::make_unique<ExactSearch>();
+      perm = perm_storage.get();
+      perm->free_order_ = true;
+      // Increasing degree, then increasing sum of the neighbours' degrees, then id: the most constrained agents
+      // first (measured against the agents' own order, zig-zag and decreasing degree in docs/pinning.md).
+      perm_order.resize(static_cast<std::size_t>(n));
+      for (int q = 0; q < n; ++q) perm_order[q] = q;
+      thread_local std::vector<int> key;
+      key.assign(static_cast<std::size_t>(n), 0);
+      for (int u = 0; u < n; ++u)
+        for (int v = 0; v < n; ++v)
+          if (g.has_edge(u, v)) key[u] += g.degree(v);
+      std::stable_sort(perm_order.begin(), perm_order.end(), [&](int a, int b) {
+        return g.degree(a) != g.degree(b) ? g.degree(a) < g.degree(b) : key[a] < key[b];
+      });
+      std::vector<int> pos(static_cast<std::size_t>(n));
+      for (int q = 0; q < n; ++q) pos[perm_order[q]] = q;
+      Graph h(n);
+      for (int u = 0; u < n; ++u)
+        for (int v = u + 1; v < n; ++v)
+          if (g.has_edge(u, v)) h.add_edge(pos[u], pos[v]);
+      perm->reset(h, params_);
+    }
+    const std::int64_t limit = budget_.node_limit > 0 ? std::max<std::int64_t>(1, budget_.node_limit - search.nodes()) : 0;
+    perm->set_budget(limit, budget_.time_limit_s, t0);
+    const bool found = perm->run_collect(k);
+    auto to_agents = [&](std::uint64_t mask) {
+      std::uint64_t m = 0;
+      for (std::uint64_t f = mask; f; f &= f - 1) m |= std::uint64_t{1} << perm_order[std::countr_zero(f)];
+      return m;
+    };
+    auto to_set = [&](std::uint64_t m) {
+      PinSet set;
+      for (; m; m &= m - 1) set.push_back(std::countr_zero(m));
+      return set;
+    };
+    if (!found) return false;
+    if (perm->stopped()) {  // the best set so far (the result is not optimal)
+      std::uint64_t m = 0;
+      for (int q = 0; q < n; ++q)
+        if (perm->best_mask()[q]) m |= std::uint64_t{1} << q;
+      best_set = to_set(to_agents(m));
+      best_lambda = perm->best_lambda();
+      return true;
+    }
+    // Every k-set with lambda_min above `complete` is a candidate (margin 1e-12 for the pivot tests' rounding).
+    const double mu = detail::feasibility_shift(params_);
+    const double complete = std::max(mu, perm->best_lambda() * (1.0 - kCollectWindow)) * (1.0 + 1e-12);
+    thread_local std::vector<std::pair<std::uint64_t, double>> cands;
+    cands.clear();
+    for (const auto& c : perm->candidates())
+      if (c.rho > complete || !(complete > mu * (1.0 + 1e-12))) cands.push_back({to_agents(c.mask), c.rho});
+    // Lexicographic order of the agent lists (sets of one size): the set holding the lowest differing agent first.
+    std::sort(cands.begin(), cands.end(), [](const auto& a, const auto& b) {
+      const std::uint64_t d = a.first ^ b.first;
+      return (a.first & d & (~d + 1)) != 0;
+    });
+    // The plain search meets the first candidate with an incumbent (if any) below `complete`: the first candidate is
+    // its record unless it lies within the tie tolerance of `complete`; then the plain search decides.
+    if (cands.empty() || (complete > mu * (1.0 + 1e-12) && !(cands.front().second > complete * (1.0 + 1.1e-12)))) {
+      const bool plain = search.run(k);
+      if (plain) best_set = search.best_set(), best_lambda = search.best_lambda();
+      return plain;
+    }
+    std::size_t inc = 0;
+    for (std::size_t j = 1; j < cands.size(); ++j)
+      if (cands[j].second > cands[inc].second * (1.0 + detail::kRelTol)) inc = j;
+    best_set = to_set(cands[inc].first);
+    best_lambda = cands[inc].second;
+    return true;
+  };
   const int k_lb = search.cardinality_lower_bound();
   int proven_lb = k_lb;  // every size below it is refuted
   // The smallest feasible set known so far (from the hint or a first-feasible search): the answer of a search that
@@ -669,22 +844,22 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
       }
       if (!search.stopped()) {
         proven_lb = std::max(proven_lb, k + 1);  // size k refuted (or k < k_lb)
-        solved = search.run(k_ub);
+        solved = optimise(k_ub);
       }
       // A feasible k_ub-set exists, so the exact search at k_ub succeeds; if rounding at the feasibility boundary
       // ever made it disagree, the unhinted path below decides.
     }
   }
-  for (int k = k_lb; k <= n && !solved && !search.stopped(); ++k) {
-    solved = search.run(k);
-    if (!solved && !search.stopped()) proven_lb = std::max(proven_lb, k + 1);
+  for (int k = k_lb; k <= n && !solved && !stopped(); ++k) {
+    solved = optimise(k);
+    if (!solved && !stopped()) proven_lb = std::max(proven_lb, k + 1);
   }
   if (solved) {  // a feasible set of size k* (proven: every smaller size is refuted)
-    r.pinning = search.best_set();
-    r.lambda_min = search.best_lambda();
+    r.pinning = best_set;
+    r.lambda_min = best_lambda;
     r.feasible = true;
-    r.optimal = !search.stopped();
-  } else if (search.stopped()) {
+    r.optimal = !stopped();
+  } else if (stopped()) {
     // Out of budget before a feasible set of the current size was found: the smallest known feasible set, else the
     // degree heuristic's (feasible whenever any set is).
     if (known_k >= 0) {
@@ -709,7 +884,7 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     r.feasible = false;
     r.optimal = false;
   }
-  r.stopped = search.stopped();
+  r.stopped = stopped();
   if (r.optimal || !r.feasible) {
     r.cardinality_lower_bound = r.feasible ? static_cast<int>(r.pinning.size()) : n + 1;
     r.lambda_upper_bound = r.lambda_min;
@@ -720,6 +895,7 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   r.cardinality = static_cast<int>(r.pinning.size());
   r.rate = params_.control_gain * r.lambda_min;
   r.evaluations = search.nodes() + search.eigen_solves() + extra_evals;
+  if (perm) r.evaluations += perm->nodes() + perm->eigen_solves();
   r.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

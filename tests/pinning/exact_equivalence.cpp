@@ -223,11 +223,13 @@ int main(int argc, char** argv) {
   int same_set = 0, same_card = 0, same_lb = 0, same_flags = 0, lambda_ok = 0, lambda_bits = 0, all_ok = 0;
   double worst_rel = 0.0;
   std::vector<double> t_ref, t_new;
+  double evals = 0.0;
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const Case& c = cases[i];
     const double t0 = thread_cpu_us();
     const PinningResult r = ExactSolver(c.p).solve(c.g);
     const Answer b = answer_of(r, thread_cpu_us() - t0);
+    evals += static_cast<double>(r.evaluations);
     const Answer& a = ref[i];
     t_ref.push_back(a.us);
     t_new.push_back(b.us);
@@ -253,6 +255,7 @@ int main(int argc, char** argv) {
               "lambda bits %d, worst rel %.3g)\n",
               family.c_str(), n, cases.size(), static_cast<unsigned long long>(seed), all_ok, cases.size(), same_set,
               same_card, same_lb, same_flags, lambda_ok, lambda_bits, worst_rel);
+  std::printf("  new solver: mean evaluations (search nodes + eigen-solves) per graph %.0f\n", evals / cases.size());
   std::printf("  cpu per graph: reference median %.4f ms mean %.4f ms%s; new median %.4f ms mean %.4f ms\n",
               median(t_ref) * 1e-3, mean_ref * 1e-3, cached ? " (from the cache's run)" : "",
               median(t_new) * 1e-3, mean_new * 1e-3);
