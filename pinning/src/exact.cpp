@@ -198,7 +198,7 @@ class ExactSearch {
     cut_ = n_;
     std::fill(comp_pins_.begin(), comp_pins_.end(), 0);
     set_threshold(t0 > 0 ? t0 : mu_feasible_);
-    if (root_viable(k)) dfs(0, 0);
+    if (root_viable(k)) free_order_ ? dfs<true>(0, 0) : dfs<false>(0, 0);
     return found_;
   }
 
@@ -267,6 +267,7 @@ class ExactSearch {
 
   // Rows i+1..N-1 of T_i from T_{i-1} (complete) and agent i-1's factor column: row r of T_i is row r of T_{i-1}
   // minus T_{i-1}(i-1, r) times the column — the operations of a right-looking update, in the same order.
+  template <bool Free>
   void complete_rows(int i) {
     complete_[i] = 1;
     const double* src = tmat(i - 1);
@@ -277,6 +278,10 @@ class ExactSearch {
       const double f = pivot_row[r];
       const double* sr = src + idx(r, 0);
       double* o = dst + idx(r, 0);
+      if (Free && f == 0.0) {  // agents i-1, r not coupled: the row is unchanged (sr - 0 col = sr)
+        std::copy(sr + r + 1, sr + n_, o + r + 1);
+        continue;
+      }
       for (int l = r + 1; l < n_; ++l) o[l] = sr[l] - f * col[l];
     }
   }
@@ -286,8 +291,9 @@ class ExactSearch {
   // (the rest when the search descends below i+1); completes T_i first if needed. The sum of T_{i+1}'s entries
   // follows without a pass over them: sum(T_i restricted to > i) - r^2 / d with r the off-diagonal sum of
   // column i.
+  template <bool Free = false>
   void eliminate(int i, double d) {
-    if (!complete_[i]) complete_rows(i);
+    if (!complete_[i]) complete_rows<Free>(i);
     const double* row = tmat(i) + idx(i, 0);
     const double* di = diag(i);
     double* dn = diag(i + 1);
@@ -305,7 +311,9 @@ class ExactSearch {
       const double f = row[i + 1];
       const double* sr = tmat(i) + idx(i + 1, 0);
       double* o = tmat(i + 1) + idx(i + 1, 0);
-      for (int l = i + 2; l < n_; ++l) o[l] = sr[l] - f * col[l];
+      if (Free && f == 0.0) std::copy(sr + i + 2, sr + n_, o + i + 2);
+      else
+        for (int l = i + 2; l < n_; ++l) o[l] = sr[l] - f * col[l];
       complete_[i + 1] = 0;
     }
     sum_[i + 1] = sum_[i] - di[i] - 2.0 * r - r * r / d;
@@ -494,11 +502,21 @@ class ExactSearch {
   //    positive.
   bool child_viable(int i, double d, int need) const {
     if (i + 1 == n_) return true;  // the child is a leaf
+    return child_viable(i, d, need, row_sum(i));
+  }
+  // The off-diagonal sum of row i of T_i.
+  double row_sum(int i) const {
+    const double* row = t_mats_.data() + static_cast<std::size_t>(i) * nn_ + idx(i, 0);
+    double r = 0.0;
+    for (int j = i + 1; j < n_; ++j) r += row[j];
+    return r;
+  }
+  // The same with r, the off-diagonal sum of row i of T_i, given (summed in the same order).
+  bool child_viable(int i, double d, int need, double r) const {
+    if (i + 1 == n_) return true;
     const double* row = t_mats_.data() + static_cast<std::size_t>(i) * nn_ + idx(i, 0);
     const double* di = diag(i);
     const double inv = 1.0 / d;
-    double r = 0.0;
-    for (int j = i + 1; j < n_; ++j) r += row[j];
     if (!(sum_[i] - di[i] - 2.0 * r - r * r / d + c_ * need > 0.0)) return false;
     int forced = 0;
     for (int j = i + 1; j < n_; ++j) {
@@ -545,6 +563,7 @@ class ExactSearch {
 
   // Agents i.. with `used` pins so far; T_i is valid and passed child_viable / root_viable. Pin branch first, so
   // k-sets are met in lexicographic order of their agent lists.
+  template <bool Free>
   void dfs(int i, int used) {
     ++nodes_;
     if (nodes_ >= next_check_) [[unlikely]] {
@@ -560,34 +579,51 @@ class ExactSearch {
     const int comp = comp_of_[i];
     // The last agent of a component without a pin must be pinned (a component without a pin has lambda = 0).
     const bool must_pin = comp_last_[comp] == i && comp_pins_[comp] == 0;
-    bool pin_first = true;
-    if (free_order_ && di[i] > 0.0) {
-      // The child with the larger all-ones Rayleigh slack first: pinned iff r^2 > d (d + C), r the off-diagonal
-      // sum of row i of T_i, d = T_i(i, i).
-      const double* row = tmat(i) + idx(i, 0);
-      double r = 0.0;
-      for (int j = i + 1; j < n_; ++j) r += row[j];
-      pin_first = r * r > di[i] * (di[i] + c_);
-    }
-    for (int pass = 0; pass < 2; ++pass) {
-      if ((pass == 0) == pin_first) {
-        if (need > 0 && di[i] + c_ > 0.0 && child_viable(i, di[i] + c_, need - 1)) {
-          s_[i] = 1;
-          ++comp_pins_[comp];
-          eliminate(i, di[i] + c_);
-          dfs(i + 1, used + 1);
-          --comp_pins_[comp];
+    if constexpr (!Free) {
+      if (need > 0 && di[i] + c_ > 0.0 && child_viable(i, di[i] + c_, need - 1)) {
+        s_[i] = 1;
+        ++comp_pins_[comp];
+        eliminate(i, di[i] + c_);
+        dfs<false>(i + 1, used + 1);
+        --comp_pins_[comp];
+        s_[i] = 0;
+        if (cut_ < i) return;
+        if (cut_ == i) cut_ = n_;
+      }
+      // T_i may have been refactored under a raised threshold inside the subtree.
+      if (need < remaining && !must_pin && di[i] > 0.0 && child_viable(i, di[i], need)) {
+        s_[i] = 0;
+        eliminate(i, di[i]);
+        dfs<false>(i + 1, used);
+        if (cut_ == i) cut_ = n_;
+      }
+    } else {
+      // The child with the larger all-ones Rayleigh slack first (rule 3 of the cuts: sum(T_{i+1}) + C * pins
+      // left): pinned iff r^2 > d (d + C), r the off-diagonal sum of row i of T_i and d = T_i(i, i).
+      const double t_entry = t_;
+      const double r = row_sum(i);
+      const bool pin_first = !(di[i] > 0.0) || r * r > di[i] * (di[i] + c_);
+      for (int pass = 0; pass < 2; ++pass) {
+        // T_i may have been refactored under a raised threshold inside the first subtree (then r is recomputed).
+        const double rs = t_ == t_entry ? r : row_sum(i);
+        if ((pass == 0) == pin_first) {
+          if (need > 0 && di[i] + c_ > 0.0 && child_viable(i, di[i] + c_, need - 1, rs)) {
+            s_[i] = 1;
+            ++comp_pins_[comp];
+            eliminate<true>(i, di[i] + c_);
+            dfs<true>(i + 1, used + 1);
+            --comp_pins_[comp];
+            s_[i] = 0;
+            if (cut_ < i) return;
+            if (cut_ == i) cut_ = n_;
+          }
+        } else if (need < remaining && !must_pin && di[i] > 0.0 && child_viable(i, di[i], need, rs)) {
           s_[i] = 0;
+          eliminate<true>(i, di[i]);
+          dfs<true>(i + 1, used);
           if (cut_ < i) return;
           if (cut_ == i) cut_ = n_;
         }
-      } else if (need < remaining && !must_pin && di[i] > 0.0 && child_viable(i, di[i], need)) {
-        // T_i may have been refactored under a raised threshold inside the other subtree.
-        s_[i] = 0;
-        eliminate(i, di[i]);
-        dfs(i + 1, used);
-        if (cut_ < i) return;
-        if (cut_ == i) cut_ = n_;
       }
     }
   }
