@@ -213,12 +213,15 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "--new-only needs a cache of this run\n");
       return 2;
     }
+    double ref_evals = 0.0;
     for (const Case& c : cases) {
       const double t0 = thread_cpu_us();
       const PinningResult r = reference::ReferenceExact(c.p).solve(c.g);
+      ref_evals += static_cast<double>(r.evaluations);
       ref.push_back(answer_of(r, thread_cpu_us() - t0));
     }
     if (!cache.empty()) save(cache, head, ref);
+    std::printf("  reference: mean evaluations per graph %.0f\n", ref_evals / cases.size());
   }
   int same_set = 0, same_card = 0, same_lb = 0, same_flags = 0, lambda_ok = 0, lambda_bits = 0, all_ok = 0;
   double worst_rel = 0.0;
