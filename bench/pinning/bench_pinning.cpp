@@ -5,6 +5,7 @@
 // Run:  bench_pinning --benchmark_filter='Exact|Brute|/10$' --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //       bench_pinning --benchmark_filter='(Ga|Greedy|Degree)/(30|100)$' --benchmark_min_time=0.01   (one pass each)
 //       bench_pinning --benchmark_filter='BM_GaVsExact/(10|20|30)/300'   (GA against exact along disruption paths)
+//       bench_pinning --benchmark_filter='BM_GaVsExact/[0-9]+/[0-9]+/1'  (the same on the generator's own graphs)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -179,14 +180,15 @@ void BM_Degree(benchmark::State& state) {
 }
 BENCHMARK(BM_Degree)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMicrosecond);
 
-// Degraded WS(n, 4, 0.2) graphs along whole disruption paths (connected members): the generator's distribution. Base
-// topologies from seed derive_seed(2027, {n, t}), t = 0, 1, ..., every graph of each path, until `count` graphs.
-std::vector<Graph> path_graphs(int n, int count) {
+// Degraded WS(n, 4, 0.2) graphs along whole disruption paths: base topologies from seed derive_seed(2027, {n, t}),
+// t = 0, 1, ..., every graph of each path, until `count` graphs. With `disconnected` the first disconnected graph of
+// each path is included, as the generator's datasets do (include_disconnected); without it, the connected members.
+std::vector<Graph> path_graphs(int n, int count, bool disconnected = false) {
   std::vector<Graph> v;
   for (std::uint64_t t = 0; static_cast<int>(v.size()) < count; ++t) {
     Rng rng(derive_seed(2027, {static_cast<std::uint64_t>(n), t}));
     const Graph base = connected_watts_strogatz(n, 4, 0.2, rng);
-    for (auto& g : disruption_sequence(base, rng, false)) v.push_back(std::move(g));
+    for (auto& g : disruption_sequence(base, rng, disconnected)) v.push_back(std::move(g));
   }
   v.resize(static_cast<std::size_t>(count));
   return v;
@@ -199,11 +201,12 @@ double median(std::vector<double> t) {
 
 // The GA (default GaSettings, stream = graph index) against the exact solver on the same range(1) path graphs of
 // N = range(0), one pass (one iteration, one thread): share of graphs where the GA pins more DGs, mean and worst
-// lambda_min ratio GA / exact at equal cardinality, per-graph median thread CPU time of each and their ratio.
+// lambda_min ratio GA / exact at equal cardinality, per-graph median and mean thread CPU time of each and their
+// ratio. range(2) = 1: the generator's distribution (the first disconnected graph of each path included).
 //   bench_pinning --benchmark_filter='BM_GaVsExact/(10|20|30)/300'
 void BM_GaVsExact(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const auto gs = path_graphs(n, static_cast<int>(state.range(1)));
+  const auto gs = path_graphs(n, static_cast<int>(state.range(1)), state.range(2) != 0);
   const ExactSolver exact;
   const GaSolver ga({}, GaSettings{});
   double more = 0, equal = 0, ratio_sum = 0, ratio_min = 1, k_sum = 0;
@@ -233,11 +236,15 @@ void BM_GaVsExact(benchmark::State& state) {
   state.counters["lambda_ratio_mean_equal_k"] = equal > 0 ? ratio_sum / equal : 0.0;
   state.counters["lambda_ratio_worst_equal_k"] = equal > 0 ? ratio_min : 0.0;
   state.counters["exact_median_cpu_ms"] = median(te) * 1e-3;
+  double mean = 0.0;
+  for (double t : te) mean += t;
+  state.counters["exact_mean_cpu_ms"] = mean / count * 1e-3;
   state.counters["exact_max_cpu_ms"] = *std::max_element(te.begin(), te.end()) * 1e-3;
   state.counters["ga_median_cpu_ms"] = median(tg) * 1e-3;
   state.counters["time_ratio_ga_over_exact"] = median(tg) / median(te);
 }
-BENCHMARK(BM_GaVsExact)->Args({10, 300})->Args({20, 300})->Args({30, 300})->Args({40, 300})->Args({40, 30})
+BENCHMARK(BM_GaVsExact)->Args({10, 300, 0})->Args({20, 300, 0})->Args({30, 300, 0})->Args({40, 300, 0})
+    ->Args({40, 30, 0})->Args({10, 300, 1})->Args({20, 300, 1})->Args({30, 300, 1})->Args({40, 100, 1})
     ->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
