@@ -270,6 +270,39 @@ TEST(ExactBudget, BudgetedRunsReportSoundBounds) {
   EXPECT_GT(stopped_after_k, 10);   // and some stop with k* proven but lambda_min open
 }
 
+// Above 16 agents the size-k search is the collecting search (docs/pinning.md): its budgeted runs too.
+TEST(ExactBudget, BudgetedRunsReportSoundBoundsAbove16Agents) {
+  int stopped = 0, count = 0;
+  for (std::uint64_t t = 0; count < 40; ++t) {
+    const int n = 17 + static_cast<int>(t % 6);
+    Rng rng(derive_seed(6100, {t}));
+    const Graph base = connected_watts_strogatz(n, 4, 0.2, rng);
+    const auto seq = disruption_sequence(base, rng, true);
+    for (std::size_t q = 0; q < seq.size(); q += 3, ++count) {
+      const Graph& g = seq[q];
+      const RateParams p(30.0, 1.0, 10.0);
+      const PinningResult opt = ExactSolver(p).solve(g);
+      EXPECT_TRUE(opt.optimal || !opt.feasible);
+      for (std::int64_t limit : {1, 10, 100, 1000, 10000}) {
+        ExactBudget budget;
+        budget.node_limit = limit;
+        const std::string what =
+            "N=" + std::to_string(n) + " node_limit " + std::to_string(limit) + ": " + graph_to_json(g);
+        const PinningResult b = ExactSolver(p, 64, budget).solve(g);
+        expect_sound(g, p, b, opt, what);
+        stopped += b.stopped;
+        const PinningResult again = ExactSolver(p, 64, budget).solve(g);
+        EXPECT_EQ(again.pinning, b.pinning) << what;
+        EXPECT_EQ(again.lambda_min, b.lambda_min) << what;
+        ExactHint h;
+        h.incumbent = opt.pinning;
+        expect_sound(g, p, ExactSolver(p, 64, budget).solve(g, h), opt, what + " (hinted)");
+      }
+    }
+  }
+  EXPECT_GT(stopped, 40);
+}
+
 TEST(ExactBudget, TimeLimitStopsALargeSearchWithAFeasibleSet) {
   Rng rng(2027);
   const Graph g = connected_watts_strogatz(60, 4, 0.2, rng);

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "pdma/pinning/solver.hpp"
+#include "pdma/pinning/topology.hpp"
 #include "test_util.hpp"
 
 using namespace pdma::pinning;
@@ -140,4 +141,21 @@ TEST(ExactHint, FromScoresSortsByDecreasingScoreTiesByLowerId) {
   EXPECT_THROW(ExactHint::from_scores({0.1, std::numeric_limits<double>::quiet_NaN()}), std::invalid_argument);
   // Infinite scores are orderable: accepted.
   EXPECT_EQ(ExactHint::from_scores({-INFINITY, INFINITY}).priority, (std::vector<int>{1, 0}));
+}
+
+// Above 16 agents (the collecting search) a hint leaves the bits unchanged as well.
+TEST(ExactHint, HintsGiveTheUnhintedBitsAbove16Agents) {
+  for (std::uint64_t t = 0; t < 24; ++t) {
+    const int n = 17 + static_cast<int>(t % 6);
+    Rng rng(derive_seed(6200, {t}));
+    const Graph base = connected_watts_strogatz(n, 4, 0.2, rng);
+    const auto seq = disruption_sequence(base, rng, true);
+    const Graph& g = seq[rng.uniform_int(seq.size())];
+    const ExactSolver solver;
+    const PinningResult plain = solver.solve(g);
+    const std::string what = "N=" + std::to_string(n) + ": " + graph_to_json(g);
+    expect_identical(solver.solve(g, ExactHint{first_then_rest(plain.pinning, n), plain.pinning}), plain,
+                     what + " (optimal hint)");
+    expect_identical(solver.solve(g, ExactHint{shuffled(n, rng), {}}), plain, what + " (random priority)");
+  }
 }
