@@ -754,18 +754,38 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
       if (!perm_storage) perm_storage = std::make_unique<ExactSearch>();
       perm = perm_storage.get();
       perm->free_order_ = true;
-      // Increasing degree, then increasing sum of the neighbours' degrees, then id: the most constrained agents
-      // first (measured against the agents' own order, zig-zag and decreasing degree in docs/pinning.md).
+      // Elimination order: repeatedly the agent with the smallest diagonal in the Schur complement of L over the
+      // agents not yet ordered (the Kron-reduced Laplacian; ties to the lower id), i.e. the agent its remaining
+      // links hold least, first. L is M_S(mu*) with every agent pinned at the density mu* / C that feasibility
+      // needs on average (C (mu* / C) - mu* = 0). Measured against increasing degree and others in docs/pinning.md.
+      thread_local std::vector<double> m;
+      thread_local std::vector<std::uint8_t> left;
       perm_order.resize(static_cast<std::size_t>(n));
-      for (int q = 0; q < n; ++q) perm_order[q] = q;
-      thread_local std::vector<int> key;
-      key.assign(static_cast<std::size_t>(n), 0);
-      for (int u = 0; u < n; ++u)
+      m.assign(static_cast<std::size_t>(n) * n, 0.0);
+      left.assign(static_cast<std::size_t>(n), 1);
+      for (int u = 0; u < n; ++u) {
+        m[static_cast<std::size_t>(u) * n + u] = g.degree(u);
         for (int v = 0; v < n; ++v)
-          if (g.has_edge(u, v)) key[u] += g.degree(v);
-      std::stable_sort(perm_order.begin(), perm_order.end(), [&](int a, int b) {
-        return g.degree(a) != g.degree(b) ? g.degree(a) < g.degree(b) : key[a] < key[b];
-      });
+          if (g.has_edge(u, v)) m[static_cast<std::size_t>(u) * n + v] = -1.0;
+      }
+      for (int q = 0; q < n; ++q) {
+        int best = -1;
+        for (int v = 0; v < n; ++v)
+          if (left[v] && (best < 0 || m[static_cast<std::size_t>(v) * n + v] <
+                                          m[static_cast<std::size_t>(best) * n + best] - 1e-12))
+            best = v;
+        perm_order[q] = best;
+        left[best] = 0;
+        const double* rb = &m[static_cast<std::size_t>(best) * n];
+        if (!(rb[best] > 0.0)) continue;  // the last agent of a component: no coupling left
+        for (int a = 0; a < n; ++a) {
+          double* ra = &m[static_cast<std::size_t>(a) * n];
+          if (!left[a] || ra[best] == 0.0) continue;
+          const double f = ra[best] / rb[best];
+          for (int b = 0; b < n; ++b)
+            if (left[b]) ra[b] -= f * rb[b];
+        }
+      }
       std::vector<int> pos(static_cast<std::size_t>(n));
       for (int q = 0; q < n; ++q) pos[perm_order[q]] = q;
       Graph h(n);
