@@ -56,6 +56,9 @@ namespace {
 
 // Relative width of the window of near-best sets the collecting search keeps (see ExactSearch::leaf_collect()).
 constexpr double kCollectWindow = 1e-9;
+// At most this many sets are collected; a graph with more sets within the window (tied by symmetry, e.g. a star's
+// leaves) is decided by the plain search, which discards ties at the leaves without keeping them.
+constexpr std::size_t kMaxCandidates = 4096;
 // Up to this many agents the size-k* search is the plain one in the agents' own order (its lambda_min bits are the
 // golden record); above, the collecting search on the degree-ordered graph (ExactSolver::solve_impl).
 constexpr int kPlainMaxAgents = 16;
@@ -158,11 +161,12 @@ class ExactSearch {
   /// Searches the k-sets collecting every set that may lie within kCollectWindow of the best (see leaf_collect()):
   /// true when one is feasible; candidates() then holds them (agent masks in this search's labels, with an upper
   /// bound rho on each set's lambda_min, converged to ~1e-15 relative) and best_lambda() their maximum.
-  bool run_collect(int k, double t0 = -1.0) {
+  bool run_collect(int k) {
     first_only_ = false;
     collect_ = true;
+    overflow_ = false;
     candidates_.clear();
-    const bool found = search(k, t0);
+    const bool found = search(k);
     collect_ = false;
     return found;
   }
@@ -171,12 +175,14 @@ class ExactSearch {
     double rho;
   };
   const std::vector<Candidate>& candidates() const { return candidates_; }
+  /// The last run_collect() stopped at more than kMaxCandidates sets (its candidates are then incomplete).
+  bool overflow() const { return overflow_; }
 
   /// Searches the k-sets for any feasible one and stops at the first (then in best_mask()); false when there is
   /// none (an exhaustive refutation).
-  bool run_first(int k, double t0 = -1.0) {
+  bool run_first(int k) {
     first_only_ = true;
-    return search(k, t0);
+    return search(k);
   }
 
   /// S (pinned[i] != 0 for agent i) is feasible: L + C Psi_S - mu* (1 - 1e-12) I positive
@@ -192,12 +198,12 @@ class ExactSearch {
 
 
  private:
-  bool search(int k, double t0 = -1.0) {
+  bool search(int k) {
     k_ = k;
     found_ = false;
     cut_ = n_;
     std::fill(comp_pins_.begin(), comp_pins_.end(), 0);
-    set_threshold(t0 > 0 ? t0 : mu_feasible_);
+    set_threshold(mu_feasible_);
     if (root_viable(k)) free_order_ ? dfs<true>(0, 0) : dfs<false>(0, 0);
     return found_;
   }
@@ -480,6 +486,11 @@ class ExactSearch {
     for (int i = 0; i < n_; ++i)
       if (s_[i]) mask |= std::uint64_t{1} << i;
     candidates_.push_back({mask, rho});
+    if (candidates_.size() > kMaxCandidates) {  // a large class of tied sets (symmetry): the plain search decides
+      overflow_ = true;
+      cut_ = -1;
+      return;
+    }
     if (found_ && rho <= best_lambda_) return;
     // A new best. Certificate lambda_min(S) > rho (1 - 1e-13), so rho is within 1e-13 of lambda_min(S) and the
     // threshold below stays under the maximum; if it fails, the eigen-solver gives lambda_min(S).
@@ -649,6 +660,7 @@ class ExactSearch {
   bool free_order_ = false;  // branch order free (not the lexicographic pin-first order)
  private:
   std::vector<Candidate> candidates_;
+  bool overflow_ = false;
   int cut_ = 0;
   std::int64_t nodes_ = 0, eigen_solves_ = 0, certificates_ = 0;
   std::int64_t node_limit_ = 0;
@@ -807,6 +819,11 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
       for (; m; m &= m - 1) set.push_back(std::countr_zero(m));
       return set;
     };
+    if (perm->overflow()) {
+      const bool plain = search.run(k);
+      if (plain) best_set = search.best_set(), best_lambda = search.best_lambda();
+      return plain;
+    }
     if (!found) return false;
     if (perm->stopped()) {  // the best set so far (the result is not optimal)
       std::uint64_t m = 0;

@@ -3,7 +3,7 @@
 // and cardinality lower bound; lambda_min within 1e-12 relative (and counted when bit-identical). Prints per-graph
 // median and mean thread CPU times of both.
 //
-//   exact_equivalence FAMILY N COUNT [SEED] [--cache FILE] [--new-only]
+//   exact_equivalence FAMILY N COUNT [SEED] [--cache FILE] [--new-only] [--slow]
 //
 // FAMILY: ws   - the generator's distribution: connected WS(N, 4, 0.2) base graphs from derive_seed(SEED, {N, t}),
 //                t = 0, 1, ..., and every graph of each disruption path incl. the first disconnected one;
@@ -12,7 +12,8 @@
 //                graphs, stars, grids) under four gain settings.
 // --cache FILE: reference results are read from FILE when it holds this run's family / N / count / seed, else
 // computed and written there (the reference at N = 40 takes minutes). --new-only: time the new solver only
-// (with the cache's answers to compare).
+// (with the cache's answers to compare). --slow: list the graphs where the new solver takes over twice the
+// reference's time and over 1 ms.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -196,11 +197,12 @@ int main(int argc, char** argv) {
   const int n = std::atoi(argv[2]), count = std::atoi(argv[3]);
   std::uint64_t seed = 7001;
   std::string cache;
-  bool new_only = false;
+  bool new_only = false, slow = false;  // --slow: list the graphs where the new solver takes > 2x and > 1 ms
   for (int a = 4; a < argc; ++a) {
     const std::string s = argv[a];
     if (s == "--cache" && a + 1 < argc) cache = argv[++a];
     else if (s == "--new-only") new_only = true;
+    else if (s == "--slow") slow = true;
     else seed = std::strtoull(s.c_str(), nullptr, 10);
   }
   const auto cases = make_cases(family, n, count, seed);
@@ -244,6 +246,9 @@ int main(int argc, char** argv) {
     same_set += s, same_card += k, same_lb += l, same_flags += f, lambda_ok += lam;
     lambda_bits += a.lambda == b.lambda;
     all_ok += s && k && l && f && lam;
+    if (slow && b.us > 2.0 * a.us && b.us > 1000.0)
+      std::printf("SLOW i=%zu reference %.3f ms new %.3f ms k=%d C=%g rho*=%g %s\n", i, a.us * 1e-3, b.us * 1e-3, b.card,
+                  c.p.pinning_gain, c.p.rho_star, graph_to_json(c.g).c_str());
     if (!(s && k && l && f && lam)) {
       std::printf("MISMATCH %s N=%d i=%zu: ref k=%d lb=%d lambda=%.17g opt=%d, new k=%d lb=%d lambda=%.17g opt=%d "
                   "set %s\n  %s\n",
