@@ -17,15 +17,17 @@
 // leaf from an inverse-iteration upper bound — the record rule, which is the tie rule (lexicographically smallest
 // agent list) because of the visiting order.
 //
-// Above kPlainMaxAgents the same search runs on the graph relabelled in increasing degree, each node visiting first
-// the child with the larger Rayleigh slack, and collects instead: t is held at (best so far) (1 - kCollectWindow), so
+// Above kPlainMaxAgents the same search runs on the graph relabelled in a fail-first order (the smallest Schur
+// diagonal of the Kron-reduced Laplacian first), each node visiting first the child with the larger Rayleigh slack,
+// and collects instead: t is held at (best so far) (1 - kCollectWindow), so
 // every set within that window of the final maximum lambda* is reached and stored with its inverse-iteration
 // lambda_min. The stored sets above lambda* (1 - kCollectWindow) (1 + 1e-12) are all the sets there are in that range;
 // sorted by their agent lists they are replayed under the plain search's record rule. The plain search meets the
 // first of them holding at most an incumbent below that range (every earlier set is below it), so that set is its
 // record whenever it clears the range by the tie tolerance, and from there on the plain search's records are
 // decided among the stored sets alone (a set below the range can never beat a record inside it). When the first
-// stored set does not clear the range by the tolerance, the plain search decides.
+// stored set does not clear the range by the tolerance, or more than kMaxCandidates sets are in the window (ties by
+// symmetry), the plain search decides.
 #include <algorithm>
 #include <bit>
 #include <chrono>
@@ -572,8 +574,9 @@ class ExactSearch {
     return sum_[0] + c_ * k > 0.0;
   }
 
-  // Agents i.. with `used` pins so far; T_i is valid and passed child_viable / root_viable. Pin branch first, so
-  // k-sets are met in lexicographic order of their agent lists.
+  // Agents i.. with `used` pins so far; T_i is valid and passed child_viable / root_viable. The plain search
+  // (Free = false) takes the pin branch first, so k-sets are met in lexicographic order of their agent lists; the
+  // collecting search (Free = true) the child with the larger Rayleigh slack (no order is needed: it replays).
   template <bool Free>
   void dfs(int i, int used) {
     ++nodes_;
@@ -657,7 +660,7 @@ class ExactSearch {
   double t_ = 0.0, mu_feasible_ = 0.0, best_lambda_ = 0.0;
   bool found_ = false, first_only_ = false, collect_ = false;
  public:
-  bool free_order_ = false;  // branch order free (not the lexicographic pin-first order)
+  bool free_order_ = false;  // the collecting search's branch order (set by the solver; the plain search: false)
  private:
   std::vector<Candidate> candidates_;
   bool overflow_ = false;
@@ -748,8 +751,8 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   bool solved = false;
   // The size-k search for the optimum (problem (34) with the tie rule). Up to kPlainMaxAgents agents: the plain
   // search in the agents' own order. Above: the collecting search (ExactSearch::run_collect) on the graph relabelled
-  // in increasing degree, whose candidates are then replayed in the plain search's order (lexicographic agent
-  // lists) under its record rule; see docs/pinning.md for why the replay gives the plain search's answer.
+  // in the fail-first order below, whose candidates are then replayed in the plain search's order (lexicographic
+  // agent lists) under its record rule; see docs/pinning.md for why the replay gives the plain search's answer.
   thread_local std::unique_ptr<ExactSearch> perm_storage;
   ExactSearch* perm = nullptr;
   thread_local std::vector<int> perm_order;  // perm_order[q]: the agent at position q of the relabelled graph
