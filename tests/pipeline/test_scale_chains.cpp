@@ -14,7 +14,7 @@ using namespace pipeline_test;
 
 namespace {
 
-/// The shipped config with its dataset and test set inlined and shrunk, and a short training.
+/// The shipped config with its dataset, test set and trainer configs inlined and shrunk (a short training).
 json scaled_down(const std::string& name, int topologies, int test_topologies, bool ga) {
   json c = json::parse(slurp(fs::path(kRoot) / "cases" / name));
   for (const char* key : {"dataset", "test_set"}) {
@@ -26,6 +26,7 @@ json scaled_down(const std::string& name, int topologies, int test_topologies, b
   }
   c["threads"] = 2;
   json& t = c["train"]["config"];
+  if (t.is_string()) t = json::parse(slurp(fs::path(kRoot) / t.get<std::string>()));
   t["epochs"] = 2;
   t["hidden"] = {32};
   t["early_stopping"]["patience"] = 0;
