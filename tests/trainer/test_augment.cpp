@@ -16,6 +16,7 @@
 #include "pdma/pinning/solver.hpp"
 #include "pdma/pinning/topology.hpp"
 #include "pdma/trainer/trainer.hpp"
+#include "exact_data.hpp"
 
 using namespace pdma;
 using namespace pdma::trainer;
@@ -118,25 +119,7 @@ TEST(Augment, RelabelledSamplesKeepTheirLabelsOptimal) {
 }
 
 TEST(Augment, TrainingIsDeterministicForAnyThreadCount) {
-  TrainingData data;
-  data.n_agents = 8;
-  data.name = "augment";
-  pinning::Rng rng(9);
-  for (int t = 0; t < 40; ++t) {
-    const auto base = pinning::connected_watts_strogatz(8, 4, 0.3, rng);
-    for (const auto& g : pinning::disruption_sequence(base, rng, true)) {
-      const auto r = pinning::ExactSolver(data.params).solve(g);
-      std::vector<float> v(data.input_size());
-      pinning::vectorize_laplacian(g, v.data());
-      data.laplacian.insert(data.laplacian.end(), v.begin(), v.end());
-      std::vector<std::uint8_t> mask(8, 0);
-      for (int a : r.pinning) mask[a] = 1;
-      data.pinning.insert(data.pinning.end(), mask.begin(), mask.end());
-      data.cardinality.push_back(static_cast<std::uint8_t>(r.cardinality));
-      data.rate.push_back(r.rate);
-      data.optimal.push_back(r.optimal);
-    }
-  }
+  const TrainingData data = test::exact_labelled(8, 40, 9);
   TrainerConfig c;
   c.hidden = {16};
   c.epochs = 3;

@@ -22,6 +22,7 @@
 #include "pdma/pinning/solver.hpp"
 #include "pdma/pinning/topology.hpp"
 #include "pdma/trainer/trainer.hpp"
+#include "exact_data.hpp"
 
 namespace fs = std::filesystem;
 using namespace pdma;
@@ -31,26 +32,9 @@ namespace {
 
 /// Exactly labelled Watts-Strogatz disruption paths on 7 agents, in memory.
 TrainingData small_data(int topologies, std::uint64_t seed) {
-  TrainingData d;
-  d.n_agents = 7;
+  TrainingData d = test::exact_labelled(7, topologies, seed);
   d.name = "resume";
   d.hash = "test";
-  pinning::Rng rng(seed);
-  const pinning::ExactSolver solver(d.params);
-  std::vector<float> v(d.input_size());
-  for (int t = 0; t < topologies; ++t) {
-    const auto base = pinning::connected_watts_strogatz(7, 4, 0.3, rng);
-    for (const auto& g : pinning::disruption_sequence(base, rng, true)) {
-      const auto r = solver.solve(g);
-      pinning::vectorize_laplacian(g, v.data());
-      d.laplacian.insert(d.laplacian.end(), v.begin(), v.end());
-      for (int i = 0; i < 7; ++i)
-        d.pinning.push_back(std::find(r.pinning.begin(), r.pinning.end(), i) != r.pinning.end());
-      d.rate.push_back(r.rate);
-      d.cardinality.push_back(static_cast<std::uint8_t>(r.cardinality));
-      d.optimal.push_back(r.optimal);
-    }
-  }
   return d;
 }
 

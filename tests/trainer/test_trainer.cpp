@@ -17,10 +17,13 @@
 #include "pdma/pinning/topology.hpp"
 #include "pdma/trainer/evaluate.hpp"
 #include "pdma/trainer/trainer.hpp"
+#include "exact_data.hpp"
 
 namespace fs = std::filesystem;
 using namespace pdma;
 using namespace pdma::trainer;
+using pdma::trainer::test::append_exact;
+using pdma::trainer::test::exact_labelled;
 
 namespace {
 
@@ -44,33 +47,6 @@ TrainingData synthetic(int n, std::size_t count, std::uint64_t seed) {
     d.cardinality.push_back(static_cast<std::uint8_t>(k));
     d.rate.push_back(1.0);
     d.optimal.push_back(1);
-  }
-  return d;
-}
-
-/// Appends g with its exact label.
-void append_exact(TrainingData& d, const pinning::Graph& g) {
-  const auto r = pinning::ExactSolver(d.params).solve(g);
-  std::vector<float> v(d.input_size());
-  pinning::vectorize_laplacian(g, v.data());
-  d.laplacian.insert(d.laplacian.end(), v.begin(), v.end());
-  std::vector<std::uint8_t> mask(d.n_agents, 0);
-  for (int a : r.pinning) mask[a] = 1;
-  d.pinning.insert(d.pinning.end(), mask.begin(), mask.end());
-  d.cardinality.push_back(static_cast<std::uint8_t>(r.cardinality));
-  d.rate.push_back(r.rate);
-  d.optimal.push_back(r.optimal);
-}
-
-/// Exactly labelled Watts-Strogatz disruption paths (the real task at small N).
-TrainingData exact_labelled(int n, int topologies, std::uint64_t seed) {
-  TrainingData d;
-  d.n_agents = n;
-  d.name = "exact";
-  pinning::Rng rng(seed);
-  for (int t = 0; t < topologies; ++t) {
-    const auto base = pinning::connected_watts_strogatz(n, 4, 0.3, rng);
-    for (const auto& g : pinning::disruption_sequence(base, rng, true)) append_exact(d, g);
   }
   return d;
 }
