@@ -192,6 +192,99 @@ void BM_ExactSolver(benchmark::State& state) {
 }
 BENCHMARK(BM_ExactSolver);
 
+// N = 30: the shipped models/n30-ws-k4.json (465-384-384-30) on 512 graphs of its dataset's distribution
+// (WS(30, 4, 0.2) disruption paths), the exact solver on the same graphs as the baseline of the same run.
+
+const pdma::infer::Model& model30() {
+  static const pdma::infer::Model m =
+      pdma::infer::load_model(std::filesystem::path(PDMA_SOURCE_DIR) / "models/n30-ws-k4.json");
+  return m;
+}
+
+const std::vector<pdma::pinning::Graph>& graphs30() {
+  static const std::vector<pdma::pinning::Graph> g = [] {
+    std::vector<pdma::pinning::Graph> out;
+    pdma::pinning::Rng rng(2030);
+    while (out.size() < 512) {
+      const auto base = pdma::pinning::connected_watts_strogatz(30, 4, 0.2, rng);
+      for (auto& x : pdma::pinning::disruption_sequence(base, rng, true)) out.push_back(std::move(x));
+    }
+    out.resize(512);
+    return out;
+  }();
+  return g;
+}
+
+/// Single decisions over the 512 graphs in turn; counters as decide_bench.
+void decide30_bench(benchmark::State& state, pdma::infer::DecideOptions o) {
+  pdma::infer::Decider d(model30(), o);
+  const auto& g = graphs30();
+  std::vector<double> lat(1 << 16);
+  std::size_t k = 0, pins = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto& r = d.decide(g[k % g.size()]);
+    lat[k & 0xffff] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++k;
+    pins += r.pinning.size();
+    benchmark::DoNotOptimize(&r);
+  }
+  lat.resize(std::min<std::size_t>(k, lat.size()));
+  std::nth_element(lat.begin(), lat.begin() + lat.size() / 2, lat.end());
+  state.counters["p50_us"] = benchmark::Counter(lat.empty() ? 0.0 : lat[lat.size() / 2] * 1e6);
+  state.counters["mean_pins"] = benchmark::Counter(double(pins) / state.iterations());
+}
+
+void BM_Forward30(benchmark::State& state) {
+  const auto& m = model30();
+  std::vector<std::vector<float>> in;
+  for (const auto& g : graphs30()) {
+    in.emplace_back(m.input_size());
+    pdma::pinning::vectorize_laplacian(g, in.back().data());
+  }
+  std::vector<float> out(m.n_agents()), scratch(m.scratch_size());
+  std::size_t k = 0;
+  for (auto _ : state) {
+    m.forward(in[k++ % in.size()].data(), out.data(), scratch.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetLabel(std::string(pdma::infer::to_string(m.forward_kernel())));
+}
+BENCHMARK(BM_Forward30);
+
+/// Certified decision at N = 30, search budget range(0), rate candidates range(1) (128/12 is the default).
+void BM_CertifiedDecision30(benchmark::State& state) {
+  pdma::infer::DecideOptions o;
+  o.search_budget = static_cast<int>(state.range(0));
+  o.rate_candidates = static_cast<int>(state.range(1));
+  decide30_bench(state, o);
+}
+BENCHMARK(BM_CertifiedDecision30)->Args({128, 12})->Args({16, 0})->Args({0, 0});
+
+void BM_RawDecision30(benchmark::State& state) {
+  pdma::infer::DecideOptions o;
+  o.decoding = pdma::infer::Decoding::raw;
+  o.compute_rate = false;
+  decide30_bench(state, o);
+}
+BENCHMARK(BM_RawDecision30);
+
+void BM_ExactSolver30(benchmark::State& state) {
+  const pdma::pinning::ExactSolver solver(model30().decision());
+  const auto& g = graphs30();
+  std::vector<double> lat;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = solver.solve(g[k++ % g.size()]);
+    lat.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    benchmark::DoNotOptimize(r.rate);
+  }
+  std::nth_element(lat.begin(), lat.begin() + lat.size() / 2, lat.end());
+  state.counters["p50_us"] = benchmark::Counter(lat.empty() ? 0.0 : lat[lat.size() / 2] * 1e6);
+}
+BENCHMARK(BM_ExactSolver30)->Iterations(512);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -40,6 +40,11 @@ double seconds_since(Clock::time_point t0) {
 
 namespace dk = pinning::detail;
 
+/// Above this many agents the add and drop passes of SchurTests decoding are Schur complements (one |U| x |U| LDL^T
+/// and a row per drop) instead of N x N LDL^T tests; at or below it the N x N tests are cheaper than forming B and
+/// the decisions stay those of the reference path bit for bit.
+constexpr int kSchurAddDropAgents = 16;
+
 /// Positive-definiteness of A = L + C Psi - shift I (the LDL^T test); `lap` is the N x N Laplacian, row-major,
 /// `work` N x N scratch. NN > 0: N fixed at compile time.
 template <int NN>
@@ -88,7 +93,9 @@ class Decider::Impl {
   template <class Tests>
   bool decode_certified(Decision& out, Tests& tests);
   bool add_drop(Decision& out, int& count) noexcept;
+  bool add_drop_schur(Decision& out, int& count) noexcept;
   bool load_inverse(double shift) noexcept;
+  bool load_inverse_at(double shift) noexcept;
   int factor_unpinned(const int* d, int m) noexcept;
   int unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept;
   bool certify_lambda(const std::uint8_t* mask) noexcept;
@@ -152,6 +159,8 @@ class Decider::Impl {
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
   double inv_shift_ = 0.0;
+  bool inv_loaded_ = false;  // binv_ holds B at inv_shift_ for the current graph (inv_ok_: it exists)
+  bool inv_ok_ = false;
   std::vector<std::uint32_t> comp_ranks_;  // per component: the window bits of its agents
   std::vector<std::uint8_t> comp_fixed_;   // per component: pinned below the window
   Decision decision_;
@@ -161,6 +170,7 @@ bool Decider::Impl::positive_definite_at(const std::uint8_t* mask, double shift)
   const double c = model_->decision().pinning_gain;
   switch (n_) {
     case 10: return positive_definite<10>(lap_.data(), mask, n_, c, shift, chol_.data());
+    case 30: return positive_definite<30>(lap_.data(), mask, n_, c, shift, chol_.data());
     default: return positive_definite<0>(lap_.data(), mask, n_, c, shift, chol_.data());
   }
 }
@@ -173,11 +183,13 @@ double Decider::Impl::lambda_min_from(const std::uint8_t* mask, double lower, bo
     for (int j = 0; j < n_; ++j) dst[j] = row[j];
     dst[i] += mask[i] ? c : 0.0;
   }
-  const double lam =
-      n_ == 10 ? dk::inverse_iteration<10>(amat_.data(), n_, lower, certify, fac_a_.data(), fac_b_.data(),
-                                       vec_u_.data(), vec_w_.data())
-               : dk::inverse_iteration<0>(amat_.data(), n_, lower, certify, fac_a_.data(), fac_b_.data(),
-                                      vec_u_.data(), vec_w_.data());
+  const auto iterate = [&]<int NN>() {
+    return dk::inverse_iteration<NN>(amat_.data(), n_, lower, certify, fac_a_.data(), fac_b_.data(), vec_u_.data(),
+                                     vec_w_.data());
+  };
+  const double lam = n_ == 10   ? iterate.template operator()<10>()
+                     : n_ == 30 ? iterate.template operator()<30>()
+                                : iterate.template operator()<0>();
   if (std::isfinite(lam)) return lam;
   return lambda_min(mask);  // no convergence (clustered spectrum): the full eigen-solve
 }
@@ -256,6 +268,7 @@ bool Decider::Impl::feasible(const std::uint8_t* mask) noexcept {
     case 10: return positive_definite<10>(lap_.data(), mask, n_, c, shift_, chol_.data());
     case 12: return positive_definite<12>(lap_.data(), mask, n_, c, shift_, chol_.data());
     case 16: return positive_definite<16>(lap_.data(), mask, n_, c, shift_, chol_.data());
+    case 30: return positive_definite<30>(lap_.data(), mask, n_, c, shift_, chol_.data());
     default: return positive_definite<0>(lap_.data(), mask, n_, c, shift_, chol_.data());
   }
 }
@@ -384,6 +397,7 @@ void Decider::Impl::load_laplacian(const float* v) {
       lap_[static_cast<std::size_t>(j) * n_ + i] = v[idx];
     }
   evaluator_loaded_ = false;
+  inv_loaded_ = false;
 }
 
 /// The tests of the score-guided searches, every verdict an N x N LDL^T test (the reference, and the fallback of
@@ -392,6 +406,7 @@ void Decider::Impl::load_laplacian(const float* v) {
 struct Decider::Impl::FullTests {
   Impl& d;
   static constexpr bool needs_certificate = false;  // its verdicts are the certificate
+  static constexpr bool schur = false;
   bool usable() const noexcept { return true; }
   bool begin_cardinality() noexcept { return true; }
   bool feasible(std::uint32_t ranks) noexcept {
@@ -414,6 +429,7 @@ struct Decider::Impl::SchurTests {
   Impl& d;
   double s0 = 0.0;
   static constexpr bool needs_certificate = true;
+  static constexpr bool schur = true;
   bool usable() const noexcept { return d.shift_ < d.model_->decision().pinning_gain; }
   bool begin_cardinality() noexcept { return d.load_inverse(d.shift_); }
   bool feasible(std::uint32_t ranks) noexcept {
@@ -434,7 +450,8 @@ struct Decider::Impl::SchurTests {
   }
 };
 
-/// Certified decoding from out.mask = the thresholded set: the add and drop passes (N x N LDL^T tests), then the
+/// Certified decoding from out.mask = the thresholded set: the add and drop passes (N x N LDL^T tests; Schur
+/// complements past kSchurAddDropAgents agents with SchurTests), then the
 /// score-guided searches with `tests` as the feasibility oracle:
 ///  - cardinality search: one pin fewer than the add/drop result, then fewer still while a set is found (never
 ///    below the proven lower bound, so a set of that size ends it: it is optimal); at each cardinality the subsets
@@ -448,8 +465,17 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
   if (!tests.usable()) return false;
   std::uint8_t* mask = out.mask.data();
   int count = 0;
-  if (!add_drop(out, count)) return !Tests::needs_certificate;  // all agents miss rho*: never certified
   bool searched = false;  // a set chosen by the oracle
+  if constexpr (Tests::schur) {
+    if (n_ > kSchurAddDropAgents) {
+      if (!add_drop_schur(out, count)) return false;
+      searched = true;
+    } else if (!add_drop(out, count)) {
+      return false;  // all agents miss rho*: the reference path says so
+    }
+  } else if (!add_drop(out, count)) {
+    return true;  // all agents miss rho*: never certified
+  }
   if (options_.search_budget > 0 || options_.rate_candidates > 0) {
     const auto hits = [this](std::uint32_t ranks) {  // a pin in every component
       for (int q = 0; q < n_comp_; ++q)
@@ -596,10 +622,54 @@ bool Decider::Impl::add_drop(Decision& out, int& count) noexcept {
   return true;
 }
 
+/// The add and drop passes of add_drop() as Schur complements on the unpinned agents U (the tests of SchurTests):
+/// U in ascending score, pinning the top-scored unpinned agents removes U's trailing agents, so one LDL^T of
+/// I - C B_UU settles the add pass (the leading blocks with positive pivots are the feasible sets); each drop
+/// appends an agent to U, one row of the factor (O(|U|^2)) instead of an N x N LDL^T. Same verdicts up to rounding;
+/// the caller certifies the result with the N x N test. False when B cannot be formed (C <= mu*, or rounding).
+bool Decider::Impl::add_drop_schur(Decision& out, int& count) noexcept {
+  if (!load_inverse(shift_)) return false;
+  std::uint8_t* mask = out.mask.data();
+  int* u = list_u_.data();
+  int m = 0;
+  count = 0;
+  for (int r = n_ - 1; r >= 0; --r) {
+    if (mask[order_[r]]) ++count;
+    else u[m++] = order_[r];
+  }
+  // Feasible iff the first m - j pivots are positive after pinning the top j of U (and count + j >= the bound).
+  const int p = factor_unpinned(u, m);
+  const int keep = std::max(0, std::min(p, m - std::max(0, component_bound() - count)));
+  for (int k = keep; k < m; ++k) mask[u[k]] = 1;
+  if (keep < m) out.repaired = true;
+  count += m - keep;
+  m = keep;
+  // Drop pass: pinned agents in ascending score, while above the bound; a drop is U + {a} with a positive pivot.
+  for (int r = n_ - 1; r >= 0 && count > component_bound(); --r) {
+    const int a = order_[r];
+    if (!mask[a]) continue;
+    u[m] = a;
+    if (factor_unpinned(u, m + 1) == m + 1) {
+      mask[a] = 0;
+      ++m;
+      --count;
+      out.repaired = true;
+    }
+  }
+  return true;
+}
+
 bool Decider::Impl::load_inverse(double shift) noexcept {
   fac_len_ = 0;
   fac_fail_ = false;
+  if (inv_loaded_ && shift == inv_shift_) return inv_ok_;
   inv_shift_ = shift;
+  inv_loaded_ = true;
+  inv_ok_ = load_inverse_at(shift);
+  return inv_ok_;
+}
+
+bool Decider::Impl::load_inverse_at(double shift) noexcept {
   const double c = model_->decision().pinning_gain;
   for (int i = 0; i < n_; ++i)
     for (int j = 0; j <= i; ++j) {
@@ -608,6 +678,8 @@ bool Decider::Impl::load_inverse(double shift) noexcept {
     }
   if (n_ == 10) return dk::inverse_spd<10>(lapc_.data(), n_, shift, binv_.data());
   if (n_ <= 16) return dk::inverse_spd<0>(lapc_.data(), n_, shift, binv_.data());
+  if (n_ == 30)
+    return dk::inverse_ldlt<30>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
   return dk::inverse_ldlt<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
 }
 

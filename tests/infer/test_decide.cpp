@@ -133,9 +133,10 @@ TEST(CertifiedDecoding, RateSearchKeepsTheCardinalityAndNeverLowersTheRate) {
 
 TEST(CertifiedDecoding, SchurTestsGiveTheDecisionsOfTheNByNTests) {
   // decode_fast (Schur complements on the unpinned agents) against the reference path (an N x N LDL^T per test):
-  // the same sets, verdicts and rates, at N = 10 (fixed-size kernels) and N = 7, 13 (run-time size), with the
-  // thresholds too low and too high, the default budgets, exhaustive budgets and the searches off.
-  for (const int n : {10, 7, 13}) {
+  // the same sets, verdicts and rates, at N = 10, 30 (fixed-size kernels) and N = 7, 13, 20 (run-time size; past 16
+  // agents the add and drop passes are Schur complements too), with the thresholds too low and too high, the
+  // default budgets, exhaustive budgets and the searches off.
+  for (const int n : {10, 7, 13, 20, 30}) {
     const Model model = test::random_model(n, {24}, 40 + n);
     std::size_t compared = 0, searched = 0;
     for (const float thr : {0.2f, 0.5f, 0.8f})
@@ -146,7 +147,7 @@ TEST(CertifiedDecoding, SchurTestsGiveTheDecisionsOfTheNByNTests) {
         fast.rate_candidates = ref.rate_candidates = rates;
         ref.schur_tests = false;
         Decider a(model, fast), b(model, ref);
-        for (const auto& g : graph_zoo(n, n == 10 ? 1500 : 300, 900 + n)) {
+        for (const auto& g : graph_zoo(n, n == 10 ? 1500 : n > 16 ? 120 : 300, 900 + n)) {
           const Decision& da = a.decide(g);
           const Decision& db = b.decide(g);
           ASSERT_EQ(da.pinning, db.pinning) << "n " << n << " threshold " << thr << " budget " << budget;
