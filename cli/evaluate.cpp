@@ -18,6 +18,8 @@ struct EvaluateArgs {
   std::size_t max_samples = 0, latency_samples = 5000, solver_samples = 1000, ga_samples = 20;
   int search_budget = pdma::infer::DecideOptions{}.search_budget;
   int rate_candidates = pdma::infer::DecideOptions{}.rate_candidates;
+  int exchange_pairs = pdma::infer::DecideOptions{}.exchange_pairs;
+  int rate_swaps = pdma::infer::DecideOptions{}.rate_swaps;
 };
 
 void run(const EvaluateArgs& a) {
@@ -30,6 +32,8 @@ void run(const EvaluateArgs& a) {
   o.ga_samples = a.ga_samples;
   o.certified.search_budget = a.search_budget;
   o.certified.rate_candidates = a.rate_candidates;
+  o.certified.exchange_pairs = a.exchange_pairs;
+  o.certified.rate_swaps = a.rate_swaps;
   const EvaluationReport r = evaluate(model, data, o);
   if (a.json) std::cout << to_json(r).dump() << "\n";
   else std::cout << to_text(r);
@@ -53,6 +57,12 @@ const pdma::cli::Registration reg{"evaluate", [](CLI::App& app) {
       ->check(CLI::Range(0, 1000000));
   sub->add_option("--rate-candidates", args->rate_candidates,
                   "Certified decoding: other sets of the same cardinality tried for a larger lambda_min (0 = off)")
+      ->check(CLI::Range(0, 1000000));
+  sub->add_option("--exchange-pairs", args->exchange_pairs,
+                  "Certified decoding past 16 agents: pin pairs examined by the exchange search (0 = off)")
+      ->check(CLI::Range(0, 1000000));
+  sub->add_option("--rate-swaps", args->rate_swaps,
+                  "Certified decoding past 16 agents: swaps raising lambda_min after the rate search (0 = off)")
       ->check(CLI::Range(0, 1000000));
   sub->callback([args] { run(*args); });
 }};

@@ -94,8 +94,11 @@ class Decider::Impl {
   bool decode_certified(Decision& out, Tests& tests);
   bool add_drop(Decision& out, int& count) noexcept;
   bool add_drop_schur(Decision& out, int& count) noexcept;
+  bool exchange_setup(const std::uint8_t* mask, int negatives, int& m, int& np) noexcept;
+  bool exchange_search(std::uint8_t* mask, int& count, int lower) noexcept;
+  bool swap_search(std::uint8_t* mask) noexcept;
   bool load_inverse(double shift) noexcept;
-  bool load_inverse_at(double shift) noexcept;
+  bool load_inverse_at(double shift, double* out) noexcept;
   int factor_unpinned(const int* d, int m) noexcept;
   int unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept;
   bool certify_lambda(const std::uint8_t* mask) noexcept;
@@ -154,13 +157,22 @@ class Decider::Impl {
   // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
   // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
   // pivots' inverses in `spiv_`).
-  std::vector<double> lapc_, binv_, xinv_, sfac_, swk_, spiv_;
+  std::vector<double> lapc_, binv_, binv2_, xinv_, sfac_, swk_, spiv_;
   std::vector<int> fac_u_, list_u_;
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
+  // Two slots: binv_ for the shift mu* (the cardinality tests), binv2_ for any other (the rate tests); B of the
+  // last load_inverse() is `bcur_`. inv_loaded_[k]: slot k holds B at inv_at_[k] for the current graph (inv_ok_[k]:
+  // it exists).
   double inv_shift_ = 0.0;
-  bool inv_loaded_ = false;  // binv_ holds B at inv_shift_ for the current graph (inv_ok_: it exists)
-  bool inv_ok_ = false;
+  const double* bcur_ = nullptr;
+  bool inv_loaded_[2] = {false, false};
+  bool inv_ok_[2] = {false, false};
+  double inv_at_[2] = {0.0, 0.0};
+  // Exchange search: per pinned agent a (row of P), y_a = L^{-1} e_a and w_a = G_UU^{-1} e_a over U's positions
+  // (e_a = G_Ua); the diagonal of G_UU^{-1}; the pinned agents in ascending score.
+  std::vector<double> xy_, xw_, xgd_, xq_, xz_;
+  std::vector<int> xp_;
   std::vector<std::uint32_t> comp_ranks_;  // per component: the window bits of its agents
   std::vector<std::uint8_t> comp_fixed_;   // per component: pinned below the window
   Decision decision_;
@@ -292,6 +304,11 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   if (options_.rate_candidates < 0)
     throw std::invalid_argument("DecideOptions.rate_candidates: expected >= 0, got " +
                                 std::to_string(options_.rate_candidates));
+  if (options_.rate_swaps < 0)
+    throw std::invalid_argument("DecideOptions.rate_swaps: expected >= 0, got " + std::to_string(options_.rate_swaps));
+  if (options_.exchange_pairs < 0)
+    throw std::invalid_argument("DecideOptions.exchange_pairs: expected >= 0, got " +
+                                std::to_string(options_.exchange_pairs));
   if (options_.search_budget < 0)
     throw std::invalid_argument("DecideOptions.search_budget: expected >= 0, got " +
                                 std::to_string(options_.search_budget));
@@ -327,11 +344,19 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   comp_fixed_.assign(n_, 0);
   lapc_.assign(amat_.size(), 0.0);
   binv_.assign(amat_.size(), 0.0);
+  binv2_.assign(amat_.size(), 0.0);
+  bcur_ = binv_.data();
   xinv_.assign(amat_.size(), 0.0);
   sfac_.assign(amat_.size(), 0.0);
   swk_.assign(amat_.size(), 0.0);
   spiv_.assign(n_, 0.0);
   fac_u_.assign(n_, -1);
+  xy_.assign(amat_.size(), 0.0);
+  xw_.assign(amat_.size(), 0.0);
+  xgd_.assign(n_, 0.0);
+  xq_.assign(n_, 0.0);
+  xz_.assign(n_, 0.0);
+  xp_.assign(n_, 0);
   list_u_.assign(n_ + 1, 0);
   // Candidate subsets of the top-ranked agents, per cardinality, by rank sum (ties: the smaller bit pattern).
   search_ranks_ = std::min(n_, 12);
@@ -397,7 +422,7 @@ void Decider::Impl::load_laplacian(const float* v) {
       lap_[static_cast<std::size_t>(j) * n_ + i] = v[idx];
     }
   evaluator_loaded_ = false;
-  inv_loaded_ = false;
+  inv_loaded_[0] = inv_loaded_[1] = false;
 }
 
 /// The tests of the score-guided searches, every verdict an N x N LDL^T test (the reference, and the fallback of
@@ -476,7 +501,8 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
   } else if (!add_drop(out, count)) {
     return true;  // all agents miss rho*: never certified
   }
-  if (options_.search_budget > 0 || options_.rate_candidates > 0) {
+  if (options_.search_budget > 0 || options_.rate_candidates > 0 || options_.exchange_pairs > 0 ||
+      options_.rate_swaps > 0) {
     const auto hits = [this](std::uint32_t ranks) {  // a pin in every component
       for (int q = 0; q < n_comp_; ++q)
         if (!comp_fixed_[q] && (ranks & comp_ranks_[q]) == 0) return false;
@@ -506,14 +532,26 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
         searched = true;
       }
     }
-    if (options_.rate_candidates > 0 && count < n_) {
+    int lower = component_bound();  // with the Weyl count once an exchange search needs it
+    if constexpr (Tests::schur) {
+      if (options_.exchange_pairs > 0 && n_ > kSchurAddDropAgents && count > component_bound()) {
+        if (!tests.begin_cardinality()) return false;
+        lower = std::max(lower, eigenvalues_below(lap_.data(), n_, shift_, chol_.data()));
+        if (exchange_search(mask, count, lower)) {
+          out.repaired = true;
+          searched = true;
+        }
+      }
+    }
+    const bool swaps = Tests::schur && options_.rate_swaps > 0 && n_ > kSchurAddDropAgents;
+    if ((options_.rate_candidates > 0 || swaps) && count < n_) {
       lambda_ = lambda_min_from(mask, shift_, false);
       have_lambda_ = true;
       lambda_certified_ = false;
       for (int i = 0; i < n_; ++i) best_[i] = mask[i];
       bool changed = false;
       set_window(count);
-      if (count - rank_base_ <= search_ranks_) {
+      if (options_.rate_candidates > 0 && count - rank_base_ <= search_ranks_) {
         // The incumbent's window bits; `outside`: it is no candidate (an agent past the window pinned, or one below
         // it not pinned).
         std::uint32_t own = 0;
@@ -545,6 +583,16 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
         out.repaired = true;
         searched = true;
         if (drop_pass(mask, count)) have_lambda_ = false;  // a smaller set: lambda recomputed in finish()
+      }
+      if (swaps && have_lambda_ && std::isfinite(lambda_) && swap_search(mask)) {
+        out.repaired = true;
+        searched = true;
+        // A larger lambda_min leaves slack at mu*: drops and exchanges again (B at mu* is still loaded), else the
+        // drop pass.
+        const bool smaller = options_.exchange_pairs > 0 && count > lower
+                                 ? load_inverse(shift_) && exchange_search(mask, count, lower)
+                                 : drop_pass(mask, count);
+        if (smaller) have_lambda_ = false;  // lambda recomputed in finish()
       }
     }
   }
@@ -659,28 +707,213 @@ bool Decider::Impl::add_drop_schur(Decision& out, int& count) noexcept {
   return true;
 }
 
+/// The common part of the exchange and swap searches, at the shift B was loaded at (load_inverse): U (unpinned)
+/// and P (pinned) of `mask`, both in ascending score (u = list_u_, xp_), the LDL^T of A = G_UU = I - C B_UU with
+/// exactly `negatives` negative pivots (0: positive definite, the prefix-sharing factor_unpinned; 1: an indefinite
+/// factor, no pivoting), the diagonal of A^{-1} (xgd_) and, per pinned agent a (row i of P), y = L^{-1} e_a,
+/// w = A^{-1} e_a (xy_, xw_; e_a = G_Ua over U's positions) and Z_aa = G_aa - e_a^T A^{-1} e_a (xq_). O(|U|^3 +
+/// |P| |U|^2). False when the factor does not have that inertia (or a pivot vanishes).
+bool Decider::Impl::exchange_setup(const std::uint8_t* mask, int negatives, int& m, int& np) noexcept {
+  const int n = n_;
+  const double c = model_->decision().pinning_gain;
+  const double* b = bcur_;
+  int* u = list_u_.data();
+  m = 0;
+  np = 0;
+  for (int r = n - 1; r >= 0; --r) {
+    if (mask[order_[r]]) xp_[np++] = order_[r];
+    else u[m++] = order_[r];
+  }
+  double* lf = sfac_.data();
+  double* wf = swk_.data();
+  double* piv = spiv_.data();
+  if (negatives == 0) {
+    if (factor_unpinned(u, m) != m) return false;
+  } else {
+    // The same left-looking LDL^T as factor_unpinned, accepting negative pivots; the prefix cache is dropped.
+    fac_len_ = 0;
+    fac_fail_ = false;
+    int neg = 0;
+    for (int k = 0; k < m; ++k) {
+      const double* brow = b + static_cast<std::size_t>(u[k]) * n;
+      double* lk = lf + static_cast<std::size_t>(k) * n;
+      double* wk = wf + static_cast<std::size_t>(k) * n;
+      double dk = 1.0 - c * brow[u[k]];
+      for (int j = 0; j < k; ++j) {
+        const double* lj = lf + static_cast<std::size_t>(j) * n;
+        double w = -c * brow[u[j]];
+        for (int t = 0; t < j; ++t) w -= wk[t] * lj[t];
+        wk[j] = w;
+        lk[j] = w * piv[j];
+        dk -= w * lk[j];
+      }
+      if (!(std::abs(dk) > 1e-12) || !std::isfinite(dk)) return false;
+      neg += dk < 0.0;
+      piv[k] = 1.0 / dk;
+    }
+    if (neg != negatives) return false;
+  }
+  // diag(A^{-1})_p = sum_{k >= p} (L^{-1} e_p)_k^2 / D_k.
+  for (int p = 0; p < m; ++p) {
+    double* y = xz_.data();
+    y[p] = 1.0;
+    double acc = piv[p];
+    for (int k = p + 1; k < m; ++k) {
+      const double* lk = lf + static_cast<std::size_t>(k) * n;
+      double v = 0.0;
+      for (int j = p; j < k; ++j) v -= lk[j] * y[j];
+      y[k] = v;
+      acc += v * v * piv[k];
+    }
+    xgd_[p] = acc;
+  }
+  for (int i = 0; i < np; ++i) {
+    const double* ba = b + static_cast<std::size_t>(xp_[i]) * n;
+    double* y = xy_.data() + static_cast<std::size_t>(i) * n;
+    double* w = xw_.data() + static_cast<std::size_t>(i) * n;
+    double q = 0.0;
+    for (int k = 0; k < m; ++k) {
+      const double* lk = lf + static_cast<std::size_t>(k) * n;
+      double v = -c * ba[u[k]];
+      for (int j = 0; j < k; ++j) v -= lk[j] * y[j];
+      y[k] = v;
+      q += v * v * piv[k];
+    }
+    xq_[i] = 1.0 - c * ba[xp_[i]] - q;
+    for (int k = m - 1; k >= 0; --k) {
+      double v = y[k] * piv[k];
+      for (int j = k + 1; j < m; ++j) v -= lf[static_cast<std::size_t>(j) * n + k] * w[j];
+      w[k] = v;
+    }
+  }
+  return true;
+}
+
+/// Exchange moves on a feasible set S (mask, `count` pins), B loaded at mu*: a pin dropped, or two pins a, b
+/// dropped and an unpinned agent x pinned, while the result is feasible and above `lower`. With A = G_UU positive
+/// definite (S feasible) and Z = G_{ab} - [e_a e_b]^T A^{-1} [e_a e_b] (2 x 2), H = G_{U+a+b} has the inertia of A
+/// plus that of Z (Haynsworth). Z_aa > 0: S - a is feasible. det Z < 0 (one negative eigenvalue): S - a - b + x is
+/// feasible iff H with x deleted is positive definite iff (H^{-1})_xx = (A^{-1})_xx + w_x^T Z^{-1} w_x < 0,
+/// w_x = (A^{-1} e_a, A^{-1} e_b) at x: every x at once, O(|U|) per pair. Pairs in ascending score of a then b, at
+/// most options_.exchange_pairs examined; x is the one with the most negative (H^{-1})_xx. Verdicts up to rounding:
+/// the caller certifies the result. True when S changed.
+bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) noexcept {
+  const int n = n_;
+  const double c = model_->decision().pinning_gain;
+  const double* b = bcur_;
+  const int* u = list_u_.data();
+  long long budget = options_.exchange_pairs;
+  bool changed = false;
+  while (count > lower && budget > 0) {
+    int m = 0, np = 0;
+    if (!exchange_setup(mask, 0, m, np)) break;  // S fails within rounding: left to the certificate
+    const double* piv = spiv_.data();
+    bool moved = false;
+    for (int i = 0; i < np && !moved; ++i)
+      if (xq_[i] > 0.0) {  // a single drop
+        mask[xp_[i]] = 0;
+        --count;
+        moved = true;
+      }
+    for (int i = 0; i < np && !moved && budget > 0 && count - 1 >= lower; ++i) {
+      const double* yi = xy_.data() + static_cast<std::size_t>(i) * n;
+      const double* wi = xw_.data() + static_cast<std::size_t>(i) * n;
+      for (int j = i + 1; j < np && !moved && budget > 0; ++j) {
+        --budget;
+        const double* yj = xy_.data() + static_cast<std::size_t>(j) * n;
+        double zab = -c * b[static_cast<std::size_t>(xp_[i]) * n + xp_[j]];
+        for (int k = 0; k < m; ++k) zab -= yi[k] * yj[k] * piv[k];
+        const double zaa = xq_[i], zbb = xq_[j];
+        const double det = zaa * zbb - zab * zab;
+        if (!(det < 0.0)) continue;  // two negative eigenvalues (or singular): no single pin repairs it
+        const double* wj = xw_.data() + static_cast<std::size_t>(j) * n;
+        const double inv = 1.0 / det;
+        int pick = -1;
+        double hmin = 0.0;
+        for (int k = m - 1; k >= 0; --k) {
+          const double h = xgd_[k] + (zbb * wi[k] * wi[k] - 2.0 * zab * wi[k] * wj[k] + zaa * wj[k] * wj[k]) * inv;
+          if (h < hmin) hmin = h, pick = k;
+        }
+        if (pick >= 0) {
+          mask[xp_[i]] = 0;
+          mask[xp_[j]] = 0;
+          mask[u[pick]] = 1;
+          --count;
+          moved = true;
+        }
+      }
+    }
+    if (!moved) break;
+    changed = true;
+  }
+  return changed;
+}
+
+/// Swap moves for the rate at a fixed cardinality: S (mask) with lambda_min lambda_ (uncertified), B loaded at
+/// s = lambda_ (1 + 1e-12): S itself fails there, so A = G_UU(s) has one negative eigenvalue when lambda_min is
+/// simple; for a pinned a with Z_aa > 0, H = G_{U+a} has exactly one as well, and S - a + x passes at s (lambda_min
+/// > s) iff (H^{-1})_xx = (A^{-1})_xx + w_x^2 / Z_aa < 0: every swap of the set at once. The swap with the most
+/// negative (H^{-1})_xx is made and lambda_ recomputed (inverse iteration from s), at most options_.rate_swaps
+/// times. True when S changed.
+bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
+  const int n = n_;
+  const double c = model_->decision().pinning_gain;
+  const int* u = list_u_.data();
+  bool changed = false;
+  for (int step = 0; step < options_.rate_swaps; ++step) {
+    const double s = lambda_ + 1e-12 * std::max(1.0, lambda_);
+    if (!(s < c) || !load_inverse(s)) break;
+    int m = 0, np = 0;
+    if (!exchange_setup(mask, 1, m, np)) break;
+    int pa = -1, px = -1;
+    double hmin = 0.0;
+    for (int i = 0; i < np; ++i) {
+      const double zaa = xq_[i];
+      if (!(zaa > 0.0)) continue;
+      const double* wi = xw_.data() + static_cast<std::size_t>(i) * n;
+      for (int k = 0; k < m; ++k) {
+        const double h = xgd_[k] + wi[k] * wi[k] / zaa;
+        if (h < hmin) hmin = h, pa = i, px = k;
+      }
+    }
+    if (pa < 0) break;
+    for (int i = 0; i < n; ++i) trial_[i] = mask[i];
+    trial_[xp_[pa]] = 0;
+    trial_[u[px]] = 1;
+    const double lam = lambda_min_from(trial_.data(), s, false);
+    if (!(lam > lambda_)) break;  // rounding: the verdict did not hold
+    lambda_ = lam;
+    for (int i = 0; i < n; ++i) mask[i] = trial_[i];
+    changed = true;
+  }
+  return changed;
+}
+
 bool Decider::Impl::load_inverse(double shift) noexcept {
   fac_len_ = 0;
   fac_fail_ = false;
-  if (inv_loaded_ && shift == inv_shift_) return inv_ok_;
+  const int k = shift == shift_ ? 0 : 1;
+  double* slot = k == 0 ? binv_.data() : binv2_.data();
+  bcur_ = slot;
   inv_shift_ = shift;
-  inv_loaded_ = true;
-  inv_ok_ = load_inverse_at(shift);
-  return inv_ok_;
+  if (inv_loaded_[k] && shift == inv_at_[k]) return inv_ok_[k];
+  inv_at_[k] = shift;
+  inv_loaded_[k] = true;
+  inv_ok_[k] = load_inverse_at(shift, slot);
+  return inv_ok_[k];
 }
 
-bool Decider::Impl::load_inverse_at(double shift) noexcept {
+bool Decider::Impl::load_inverse_at(double shift, double* out) noexcept {
   const double c = model_->decision().pinning_gain;
   for (int i = 0; i < n_; ++i)
     for (int j = 0; j <= i; ++j) {
       const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
       lapc_[ij] = lap_[ij] + (i == j ? c : 0.0);
     }
-  if (n_ == 10) return dk::inverse_spd<10>(lapc_.data(), n_, shift, binv_.data());
-  if (n_ <= 16) return dk::inverse_spd<0>(lapc_.data(), n_, shift, binv_.data());
-  if (n_ == 30)
-    return dk::inverse_ldlt<30>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
-  return dk::inverse_ldlt<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), binv_.data());
+  if (n_ == 10) return dk::inverse_spd<10>(lapc_.data(), n_, shift, out);
+  if (n_ <= 16) return dk::inverse_spd<0>(lapc_.data(), n_, shift, out);
+  if (n_ == 30) return dk::inverse_ldlt<30>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), out);
+  return dk::inverse_ldlt<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), out);
 }
 
 int Decider::Impl::factor_unpinned(const int* d, int m) noexcept {
@@ -693,7 +926,7 @@ int Decider::Impl::factor_unpinned(const int* d, int m) noexcept {
   // The previous call failed at row fac_len_ with agent fac_u_[fac_len_]: the same leading agents fail again.
   if (p == fac_len_ && p < m && fac_fail_ && fac_u_[p] == d[p]) return p;
   fac_fail_ = false;
-  const double* b = binv_.data();
+  const double* b = bcur_;
   double* lf = sfac_.data();
   double* wf = swk_.data();
   double* piv = spiv_.data();

@@ -107,6 +107,11 @@ PipelineConfig parse_pipeline_config(const nlohmann::json& j, const std::string&
     c.evaluate.rate_candidates = e.get_or<int>("rate_candidates", c.evaluate.rate_candidates);
     if (c.evaluate.rate_candidates < 0 || c.evaluate.rate_candidates > 1000000)
       e.fail("rate_candidates", "expected 0..1000000");
+    c.evaluate.exchange_pairs = e.get_or<int>("exchange_pairs", c.evaluate.exchange_pairs);
+    if (c.evaluate.exchange_pairs < 0 || c.evaluate.exchange_pairs > 1000000)
+      e.fail("exchange_pairs", "expected 0..1000000");
+    c.evaluate.rate_swaps = e.get_or<int>("rate_swaps", c.evaluate.rate_swaps);
+    if (c.evaluate.rate_swaps < 0 || c.evaluate.rate_swaps > 1000000) e.fail("rate_swaps", "expected 0..1000000");
     e.finish();
   }
 
@@ -196,7 +201,9 @@ nlohmann::json PipelineConfig::to_json() const {
             {"solver_samples", evaluate.solver_samples},
             {"ga_samples", evaluate.ga_samples},
             {"search_budget", evaluate.search_budget},
-            {"rate_candidates", evaluate.rate_candidates}}},
+            {"rate_candidates", evaluate.rate_candidates},
+            {"exchange_pairs", evaluate.exchange_pairs},
+            {"rate_swaps", evaluate.rate_swaps}}},
           {"simulation",
            {{"case", case_file.string()}, {"until", until}, {"figures", figures}, {"runs", runs_json}}}};
 }

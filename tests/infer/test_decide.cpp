@@ -145,6 +145,8 @@ TEST(CertifiedDecoding, SchurTestsGiveTheDecisionsOfTheNByNTests) {
         fast.threshold = ref.threshold = thr;
         fast.search_budget = ref.search_budget = budget;
         fast.rate_candidates = ref.rate_candidates = rates;
+        fast.exchange_pairs = 0;  // past 16 agents: searches the reference path does not have (tested below)
+        fast.rate_swaps = 0;
         ref.schur_tests = false;
         Decider a(model, fast), b(model, ref);
         for (const auto& g : graph_zoo(n, n == 10 ? 1500 : n > 16 ? 120 : 300, 900 + n)) {
@@ -161,6 +163,100 @@ TEST(CertifiedDecoding, SchurTestsGiveTheDecisionsOfTheNByNTests) {
       }
     EXPECT_GT(searched, compared / 10) << "n " << n;
   }
+}
+
+TEST(CertifiedDecoding, ExchangeSearchAgreesWithABruteForceNeighbourhood) {
+  // Past 16 agents. From the add/drop set S (exchange off), every single drop and every move "two pins out, one
+  // other agent in" is checked by an independent symmetric eigen-solve: when one meets rho* clearly, the exchange
+  // decision has fewer pins than S; when none comes near, it keeps S's cardinality. Each decision meets rho*.
+  std::size_t improved = 0, kept = 0;
+  for (const int n : {20, 24}) {
+    const Model model = test::random_model(n, {24}, 60 + n);
+    const pinning::RateParams params = model.decision();
+    const double mu = params.mu_star();
+    DecideOptions plain, exchange;
+    plain.search_budget = exchange.search_budget = 0;
+    plain.rate_candidates = exchange.rate_candidates = 0;
+    plain.exchange_pairs = 0;
+    exchange.exchange_pairs = 1 << 20;
+    plain.rate_swaps = exchange.rate_swaps = 0;
+    Decider a(model, plain), b(model, exchange);
+    for (const auto& g : graph_zoo(n, 120, 500 + n)) {
+      const Decision& da = a.decide(g);
+      const Decision& db = b.decide(g);
+      ASSERT_TRUE(da.certified && db.certified);
+      ASSERT_GE(pinning::lambda_min(g, db.pinning, params.pinning_gain), mu * (1 - 1e-9)) << pinning::graph_to_json(g);
+      const pinning::PinSet& s = da.pinning;
+      std::vector<std::uint8_t> in(n, 0);
+      for (int x : s) in[x] = 1;
+      double best = -1.0;  // the largest lambda_min over the neighbourhood
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        const pinning::PinSet one = without(s, s[i]);
+        best = std::max(best, pinning::lambda_min(g, one, params.pinning_gain));
+        for (std::size_t j = i + 1; j < s.size(); ++j) {
+          const pinning::PinSet two = without(one, s[j]);
+          for (int x = 0; x < n; ++x) {
+            if (in[x]) continue;
+            pinning::PinSet t = two;
+            t.insert(std::upper_bound(t.begin(), t.end(), x), x);
+            best = std::max(best, pinning::lambda_min(g, t, params.pinning_gain));
+          }
+        }
+      }
+      if (best > mu * (1 + 1e-7)) {
+        EXPECT_LT(db.pinning.size(), s.size()) << "n " << n << ": " << pinning::graph_to_json(g);
+        ++improved;
+      } else if (best < mu * (1 - 1e-7)) {
+        EXPECT_EQ(db.pinning.size(), s.size()) << "n " << n << ": " << pinning::graph_to_json(g);
+        ++kept;
+      }
+    }
+  }
+  EXPECT_GT(improved, 20u);
+  EXPECT_GT(kept, 20u);
+}
+
+TEST(CertifiedDecoding, SwapSearchEndsAtALocalMaximumOfTheRate) {
+  // Past 16 agents, swaps until none raises lambda_min: against the same decoder without swaps, the cardinality never
+  // grows and at equal cardinality the rate never falls; when the swaps ran to their end at that cardinality, no
+  // swap of one pin for another agent (all checked by an independent eigen-solve) beats the decided set by more than
+  // 1e-7 relative. Every decision meets rho*.
+  std::size_t raised = 0, checked = 0;
+  for (const int n : {20, 30}) {
+    const Model model = test::random_model(n, {24}, 80 + n);
+    const pinning::RateParams params = model.decision();
+    DecideOptions plain, swaps;
+    plain.search_budget = swaps.search_budget = 0;
+    plain.rate_candidates = swaps.rate_candidates = 0;
+    plain.exchange_pairs = swaps.exchange_pairs = 0;
+    plain.rate_swaps = 0;
+    swaps.rate_swaps = 1 << 20;
+    Decider a(model, plain), b(model, swaps);
+    for (const auto& g : graph_zoo(n, 80, 700 + n)) {
+      const Decision& da = a.decide(g);
+      const Decision& db = b.decide(g);
+      ASSERT_TRUE(da.certified && db.certified);
+      const double lam = pinning::lambda_min(g, db.pinning, params.pinning_gain);
+      ASSERT_GE(lam, params.mu_star() * (1 - 1e-9)) << pinning::graph_to_json(g);
+      EXPECT_NEAR(db.rate, params.control_gain * lam, 1e-9 * params.control_gain);
+      ASSERT_LE(db.pinning.size(), da.pinning.size());
+      if (db.pinning.size() != da.pinning.size()) continue;  // a drop after the swaps
+      EXPECT_GE(db.rate, da.rate * (1 - 1e-9));
+      raised += db.rate > da.rate * (1 + 1e-9);
+      std::vector<std::uint8_t> in(n, 0);
+      for (int x : db.pinning) in[x] = 1;
+      for (int p : db.pinning)
+        for (int x = 0; x < n; ++x) {
+          if (in[x]) continue;
+          pinning::PinSet t = without(db.pinning, p);
+          t.insert(std::upper_bound(t.begin(), t.end(), x), x);
+          EXPECT_LE(pinning::lambda_min(g, t, params.pinning_gain), lam * (1 + 1e-7)) << pinning::graph_to_json(g);
+        }
+      ++checked;
+    }
+  }
+  EXPECT_GT(raised, 20u);
+  EXPECT_GT(checked, 40u);
 }
 
 TEST(CertifiedDecoding, ExhaustiveBudgetsReachTheExactOptimum) {

@@ -24,7 +24,9 @@ class EvaluateStep final : public Step {
             {"solver_samples", e.solver_samples},
             {"ga_samples", e.ga_samples},
             {"search_budget", e.search_budget},
-            {"rate_candidates", e.rate_candidates}};
+            {"rate_candidates", e.rate_candidates},
+            {"exchange_pairs", e.exchange_pairs},
+            {"rate_swaps", e.rate_swaps}};
   }
   json inputs(const StepContext& ctx) const override {
     return {{"model", ctx.output_hash("train", kModelFile)}, {"test_set", ctx.dataset_hash("test_set")}};
@@ -40,6 +42,8 @@ class EvaluateStep final : public Step {
     eo.ga_samples = cfg_.evaluate.ga_samples;
     eo.certified.search_budget = cfg_.evaluate.search_budget;
     eo.certified.rate_candidates = cfg_.evaluate.rate_candidates;
+    eo.certified.exchange_pairs = cfg_.evaluate.exchange_pairs;
+    eo.certified.rate_swaps = cfg_.evaluate.rate_swaps;
     const trainer::EvaluationReport er = trainer::evaluate(model, data, eo);
     const json j = trainer::to_json(er);
     write_file_atomic(ctx.out / "eval/evaluation.json", j.dump(2) + "\n");

@@ -51,6 +51,16 @@ struct DecideOptions {
   /// L + C Psi - lambda_best I each; an inverse iteration only when one wins); the fastest is kept (0 disables it).
   /// Raises the rate towards the optimum of (34).
   int rate_candidates = 12;
+  /// Exchange search past 16 agents, after the cardinality search: moves that drop one pin, or drop two and pin one
+  /// other agent, keeping rho*, applied while one exists (never below the proven lower bound); the whole
+  /// neighbourhood of a set is tested at once by Schur complements (inertia of I - C B on the unpinned agents plus the
+  /// two dropped), a few microseconds at N = 30. At most this many pairs are examined in all (0 disables it; ignored
+  /// at N <= 16 and without schur_tests).
+  int exchange_pairs = 1024;
+  /// Swap search past 16 agents, after the rate search: up to this many swaps (one pin for another agent) that raise
+  /// lambda_min, each the best of all swaps of the set by one Schur-complement inertia test at the current
+  /// lambda_min (0 disables it; ignored at N <= 16 and without schur_tests).
+  int rate_swaps = 4;
   /// Certified decoding: the tests of the cardinality and rate searches as Schur complements on the unpinned
   /// agents U (S passes at shift s iff I - C B_UU is positive definite, B = (L + (C - s) I)^{-1} computed once per
   /// graph and shift; a |U| x |U| LDL^T whose leading rows consecutive candidates share) instead of an N x N

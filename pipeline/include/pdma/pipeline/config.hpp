@@ -34,6 +34,10 @@ struct EvaluateSettings {
   int search_budget = infer::DecideOptions{}.search_budget;
   /// Certified decoding: same-cardinality rate search (0 = off); the inference library's default.
   int rate_candidates = infer::DecideOptions{}.rate_candidates;
+  /// Certified decoding past 16 agents: exchange search pairs (0 = off); the inference library's default.
+  int exchange_pairs = infer::DecideOptions{}.exchange_pairs;
+  /// Certified decoding past 16 agents: rate swaps (0 = off); the inference library's default.
+  int rate_swaps = infer::DecideOptions{}.rate_swaps;
 };
 
 /// The whole pipeline. Everything that determines an output is here (threads only change the speed).
