@@ -252,14 +252,22 @@ void BM_Forward30(benchmark::State& state) {
 }
 BENCHMARK(BM_Forward30);
 
-/// Certified decision at N = 30, search budget range(0), rate candidates range(1) (128/12 is the default).
+/// Certified decision at N = 30: search budget range(0), rate candidates range(1), exchange pairs range(2), rate
+/// swaps range(3) (128/12/1024/4 is the default; 0/0/0/0 the add/drop pass alone).
 void BM_CertifiedDecision30(benchmark::State& state) {
   pdma::infer::DecideOptions o;
   o.search_budget = static_cast<int>(state.range(0));
   o.rate_candidates = static_cast<int>(state.range(1));
+  o.exchange_pairs = static_cast<int>(state.range(2));
+  o.rate_swaps = static_cast<int>(state.range(3));
   decide30_bench(state, o);
 }
-BENCHMARK(BM_CertifiedDecision30)->Args({128, 12})->Args({16, 0})->Args({0, 0});
+BENCHMARK(BM_CertifiedDecision30)
+    ->Args({128, 12, 1024, 4})
+    ->Args({0, 0, 1024, 2})
+    ->Args({0, 0, 1024, 1})
+    ->Args({0, 0, 1024, 0})
+    ->Args({0, 0, 0, 0});
 
 void BM_RawDecision30(benchmark::State& state) {
   pdma::infer::DecideOptions o;

@@ -169,9 +169,10 @@ class Decider::Impl {
   bool inv_loaded_[2] = {false, false};
   bool inv_ok_[2] = {false, false};
   double inv_at_[2] = {0.0, 0.0};
-  // Exchange search: per pinned agent a (row of P), y_a = L^{-1} e_a and w_a = G_UU^{-1} e_a over U's positions
-  // (e_a = G_Ua); the diagonal of G_UU^{-1}; the pinned agents in ascending score.
-  std::vector<double> xy_, xw_, xgd_, xq_, xz_;
+  // Exchange and swap searches (exchange_setup): Y = L^{-1} E and W = G_UU^{-1} E, E_ki = G_{u_k a_i} for the
+  // pinned agents a_i (|U| x |P|, row k at k |P|), X = L^{-1} (rows of N), the diagonal of G_UU^{-1}, Z_aa per
+  // pinned agent, the pinned agents in ascending score.
+  std::vector<double> xy_, xw_, xl_, xgd_, xq_;
   std::vector<int> xp_;
   std::vector<std::uint32_t> comp_ranks_;  // per component: the window bits of its agents
   std::vector<std::uint8_t> comp_fixed_;   // per component: pinned below the window
@@ -352,10 +353,10 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   spiv_.assign(n_, 0.0);
   fac_u_.assign(n_, -1);
   xy_.assign(amat_.size(), 0.0);
+  xl_.assign(amat_.size(), 0.0);
   xw_.assign(amat_.size(), 0.0);
   xgd_.assign(n_, 0.0);
   xq_.assign(n_, 0.0);
-  xz_.assign(n_, 0.0);
   xp_.assign(n_, 0);
   list_u_.assign(n_ + 1, 0);
   // Candidate subsets of the top-ranked agents, per cardinality, by rank sum (ties: the smaller bit pattern).
@@ -710,9 +711,9 @@ bool Decider::Impl::add_drop_schur(Decision& out, int& count) noexcept {
 /// The common part of the exchange and swap searches, at the shift B was loaded at (load_inverse): U (unpinned)
 /// and P (pinned) of `mask`, both in ascending score (u = list_u_, xp_), the LDL^T of A = G_UU = I - C B_UU with
 /// exactly `negatives` negative pivots (0: positive definite, the prefix-sharing factor_unpinned; 1: an indefinite
-/// factor, no pivoting), the diagonal of A^{-1} (xgd_) and, per pinned agent a (row i of P), y = L^{-1} e_a,
+/// factor, no pivoting), the diagonal of A^{-1} (xgd_) and, per pinned agent a (column i of P), y = L^{-1} e_a,
 /// w = A^{-1} e_a (xy_, xw_; e_a = G_Ua over U's positions) and Z_aa = G_aa - e_a^T A^{-1} e_a (xq_). O(|U|^3 +
-/// |P| |U|^2). False when the factor does not have that inertia (or a pivot vanishes).
+/// |P| |U|^2), the inner loops over contiguous rows. False when the factor does not have that inertia (or a pivot vanishes).
 bool Decider::Impl::exchange_setup(const std::uint8_t* mask, int negatives, int& m, int& np) noexcept {
   const int n = n_;
   const double c = model_->decision().pinning_gain;
@@ -753,39 +754,54 @@ bool Decider::Impl::exchange_setup(const std::uint8_t* mask, int negatives, int&
     }
     if (neg != negatives) return false;
   }
-  // diag(A^{-1})_p = sum_{k >= p} (L^{-1} e_p)_k^2 / D_k.
-  for (int p = 0; p < m; ++p) {
-    double* y = xz_.data();
-    y[p] = 1.0;
-    double acc = piv[p];
-    for (int k = p + 1; k < m; ++k) {
-      const double* lk = lf + static_cast<std::size_t>(k) * n;
-      double v = 0.0;
-      for (int j = p; j < k; ++j) v -= lk[j] * y[j];
-      y[k] = v;
-      acc += v * v * piv[k];
+  // X = L^{-1} row by row (row k = e_k - sum_{j<k} L_kj X_j), diag(A^{-1})_p = sum_{k >= p} X_kp^2 / D_k.
+  double* gd = xgd_.data();
+  for (int p = 0; p < m; ++p) gd[p] = 0.0;
+  for (int k = 0; k < m; ++k) {
+    double* xk = xl_.data() + static_cast<std::size_t>(k) * n;
+    const double* lk = lf + static_cast<std::size_t>(k) * n;
+    for (int p = 0; p < k; ++p) xk[p] = 0.0;
+    xk[k] = 1.0;
+    for (int j = 0; j < k; ++j) {
+      const double l = lk[j];
+      const double* xj = xl_.data() + static_cast<std::size_t>(j) * n;
+      for (int p = 0; p <= j; ++p) xk[p] -= l * xj[p];
     }
-    xgd_[p] = acc;
+    const double pk = piv[k];
+    for (int p = 0; p <= k; ++p) gd[p] += xk[p] * xk[p] * pk;
   }
-  for (int i = 0; i < np; ++i) {
-    const double* ba = b + static_cast<std::size_t>(xp_[i]) * n;
-    double* y = xy_.data() + static_cast<std::size_t>(i) * n;
-    double* w = xw_.data() + static_cast<std::size_t>(i) * n;
-    double q = 0.0;
-    for (int k = 0; k < m; ++k) {
-      const double* lk = lf + static_cast<std::size_t>(k) * n;
-      double v = -c * ba[u[k]];
-      for (int j = 0; j < k; ++j) v -= lk[j] * y[j];
-      y[k] = v;
-      q += v * v * piv[k];
+  // All pinned agents at once (row k of Y and W holds position k for every agent): Y = L^{-1} E, E_ki = G_{u_k a_i},
+  // q_i = sum_k Y_ki^2 / D_k, W = L^{-T} D^{-1} Y = A^{-1} E (back substitution by rows of L).
+  double* yv = xy_.data();
+  double* wv = xw_.data();
+  for (int i = 0; i < np; ++i) xq_[i] = 0.0;
+  for (int k = 0; k < m; ++k) {
+    double* yk = yv + static_cast<std::size_t>(k) * np;
+    const double* brow = b + static_cast<std::size_t>(u[k]) * n;
+    for (int i = 0; i < np; ++i) yk[i] = -c * brow[xp_[i]];
+    const double* lk = lf + static_cast<std::size_t>(k) * n;
+    for (int j = 0; j < k; ++j) {
+      const double l = lk[j];
+      const double* yj = yv + static_cast<std::size_t>(j) * np;
+      for (int i = 0; i < np; ++i) yk[i] -= l * yj[i];
     }
-    xq_[i] = 1.0 - c * ba[xp_[i]] - q;
-    for (int k = m - 1; k >= 0; --k) {
-      double v = y[k] * piv[k];
-      for (int j = k + 1; j < m; ++j) v -= lf[static_cast<std::size_t>(j) * n + k] * w[j];
-      w[k] = v;
+    const double pk = piv[k];
+    double* wk = wv + static_cast<std::size_t>(k) * np;
+    for (int i = 0; i < np; ++i) {
+      xq_[i] += yk[i] * yk[i] * pk;
+      wk[i] = yk[i] * pk;
     }
   }
+  for (int j = m - 1; j > 0; --j) {
+    const double* wj = wv + static_cast<std::size_t>(j) * np;
+    const double* lj = lf + static_cast<std::size_t>(j) * n;
+    for (int k = 0; k < j; ++k) {
+      const double l = lj[k];
+      double* wk = wv + static_cast<std::size_t>(k) * np;
+      for (int i = 0; i < np; ++i) wk[i] -= l * wj[i];
+    }
+  }
+  for (int i = 0; i < np; ++i) xq_[i] = 1.0 - c * b[static_cast<std::size_t>(xp_[i]) * n + xp_[i]] - xq_[i];
   return true;
 }
 
@@ -815,23 +831,22 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
         --count;
         moved = true;
       }
+    const double* yv = xy_.data();
+    const double* wv = xw_.data();
     for (int i = 0; i < np && !moved && budget > 0 && count - 1 >= lower; ++i) {
-      const double* yi = xy_.data() + static_cast<std::size_t>(i) * n;
-      const double* wi = xw_.data() + static_cast<std::size_t>(i) * n;
       for (int j = i + 1; j < np && !moved && budget > 0; ++j) {
         --budget;
-        const double* yj = xy_.data() + static_cast<std::size_t>(j) * n;
         double zab = -c * b[static_cast<std::size_t>(xp_[i]) * n + xp_[j]];
-        for (int k = 0; k < m; ++k) zab -= yi[k] * yj[k] * piv[k];
+        for (int k = 0; k < m; ++k) zab -= yv[k * np + i] * yv[k * np + j] * piv[k];
         const double zaa = xq_[i], zbb = xq_[j];
         const double det = zaa * zbb - zab * zab;
         if (!(det < 0.0)) continue;  // two negative eigenvalues (or singular): no single pin repairs it
-        const double* wj = xw_.data() + static_cast<std::size_t>(j) * n;
         const double inv = 1.0 / det;
         int pick = -1;
         double hmin = 0.0;
         for (int k = m - 1; k >= 0; --k) {
-          const double h = xgd_[k] + (zbb * wi[k] * wi[k] - 2.0 * zab * wi[k] * wj[k] + zaa * wj[k] * wj[k]) * inv;
+          const double wa = wv[k * np + i], wb = wv[k * np + j];
+          const double h = xgd_[k] + (zbb * wa * wa - 2.0 * zab * wa * wb + zaa * wb * wb) * inv;
           if (h < hmin) hmin = h, pick = k;
         }
         if (pick >= 0) {
@@ -867,12 +882,13 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
     if (!exchange_setup(mask, 1, m, np)) break;
     int pa = -1, px = -1;
     double hmin = 0.0;
+    const double* wv = xw_.data();
     for (int i = 0; i < np; ++i) {
       const double zaa = xq_[i];
       if (!(zaa > 0.0)) continue;
-      const double* wi = xw_.data() + static_cast<std::size_t>(i) * n;
       for (int k = 0; k < m; ++k) {
-        const double h = xgd_[k] + wi[k] * wi[k] / zaa;
+        const double wa = wv[k * np + i];
+        const double h = xgd_[k] + wa * wa / zaa;
         if (h < hmin) hmin = h, pa = i, px = k;
       }
     }
