@@ -157,7 +157,7 @@ class Decider::Impl {
   // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
   // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
   // pivots' inverses in `spiv_`).
-  std::vector<double> lapc_, binv_, binv2_, xinv_, sfac_, swk_, spiv_;
+  std::vector<double> lapc_, binv_, binv2_, sfac_, swk_, spiv_;
   std::vector<int> fac_u_, list_u_;
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
@@ -347,7 +347,6 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   binv_.assign(amat_.size(), 0.0);
   binv2_.assign(amat_.size(), 0.0);
   bcur_ = binv_.data();
-  xinv_.assign(amat_.size(), 0.0);
   sfac_.assign(amat_.size(), 0.0);
   swk_.assign(amat_.size(), 0.0);
   spiv_.assign(n_, 0.0);
@@ -927,9 +926,8 @@ bool Decider::Impl::load_inverse_at(double shift, double* out) noexcept {
       lapc_[ij] = lap_[ij] + (i == j ? c : 0.0);
     }
   if (n_ == 10) return dk::inverse_spd<10>(lapc_.data(), n_, shift, out);
-  if (n_ <= 16) return dk::inverse_spd<0>(lapc_.data(), n_, shift, out);
-  if (n_ == 30) return dk::inverse_ldlt<30>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), out);
-  return dk::inverse_ldlt<0>(lapc_.data(), n_, shift, chol_.data(), xinv_.data(), swk_.data(), out);
+  if (n_ == 30) return dk::inverse_spd<30>(lapc_.data(), n_, shift, out);
+  return dk::inverse_spd<0>(lapc_.data(), n_, shift, out);
 }
 
 int Decider::Impl::factor_unpinned(const int* d, int m) noexcept {

@@ -124,6 +124,8 @@ TEST(Pipeline, BadConfigsAreRefusedNamingFileAndField) {
       {"other N", [](json& c) { c["test_set"]["config"]["n_agents"] = 8; },
        "field 'test_set.config.n_agents': expected the dataset's N = 10, got 8"},
       {"evaluate range", [](json& c) { c["evaluate"]["search_budget"] = -1; }, "field 'evaluate.search_budget'"},
+      {"exchange range", [](json& c) { c["evaluate"]["exchange_pairs"] = -2; }, "field 'evaluate.exchange_pairs'"},
+      {"swaps range", [](json& c) { c["evaluate"]["rate_swaps"] = 2000000; }, "field 'evaluate.rate_swaps'"},
       {"run name", [](json& c) { c["simulation"]["runs"][0]["name"] = "Case 1"; },
        "field 'simulation.runs[0].name': expected 1-64 characters"},
       {"duplicate run", [](json& c) { c["simulation"]["runs"][1]["name"] = "case1"; },

@@ -161,6 +161,8 @@ def test_decide_wrong_n(model):
     ({"decoding": "greedy"}, "decoding = 'greedy': expected certified, raw or guided_exact"),
     ({"threshold": 1.5}, "threshold = 1.500000: expected a value in (0, 1)"),
     ({"search_budget": -1}, "search_budget: expected >= 0"),
+    ({"exchange_pairs": -1}, "exchange_pairs: expected >= 0"),
+    ({"rate_swaps": -1}, "rate_swaps: expected >= 0"),
     ({"max_batch": 0}, "max_batch: expected >= 1"),
 ])
 def test_decider_option_errors(model, kwargs, msg):

@@ -199,45 +199,11 @@ inline double inverse_iteration(const double* a, int n_runtime, double lower, bo
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written) from the LDL^T `f` of
-/// A - shift I: the columns of X = L^{-1} are stored as the rows of `x` (x[j][i] = X_ij, i >= j, so every inner
-/// product runs over contiguous memory), then B_ij = sum_{k >= max(i, j)} X_ki X_kj / D_k. False when A - shift I is
-/// not positive definite. `f`, `x` and `y` are N x N scratch. N^3 / 2 multiply-adds.
-template <int NN = 0>
-inline bool inverse_ldlt(const double* a, int n_runtime, double shift, double* f, double* x, double* y,
-                         double* b) noexcept {
-  const int n = NN > 0 ? NN : n_runtime;
-  if (ldlt_factor<NN>(a, n, shift, f) < 0) return false;
-  for (int j = 0; j < n; ++j) {
-    double* xj = x + j * n;
-    double* yj = y + j * n;
-    xj[j] = 1.0;
-    for (int i = j + 1; i < n; ++i) {
-      const double* fi = f + i * n;
-      double s = -fi[j];
-      for (int k = j + 1; k < i; ++k) s -= fi[k] * xj[k];
-      xj[i] = s;
-    }
-    for (int k = j; k < n; ++k) yj[k] = xj[k] / f[k * n + k];  // X_kj / D_k
-  }
-  for (int i = 0; i < n; ++i) {
-    const double* xi = x + i * n;
-    for (int j = 0; j <= i; ++j) {
-      const double* yj = y + j * n;
-      double s = 0.0;
-      for (int k = i; k < n; ++k) s += xi[k] * yj[k];
-      b[i * n + j] = s;
-      b[j * n + i] = s;
-    }
-  }
-  return true;
-}
-
-/// The same inverse by Gauss-Jordan elimination in place without pivoting: step k divides row k by the pivot and
-/// clears column k from every other row. N^3 multiply-adds against N^3 / 2 for inverse_ldlt(), but on whole
-/// contiguous rows: faster for small N (1.4x at N = 10), where inverse_ldlt()'s short triangular loops dominate. The
-/// pivots are those of the LDL^T factorisation, so A - shift I is positive definite iff all are positive; false at
-/// the first that is not.
+/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written) by Gauss-Jordan elimination
+/// in place without pivoting: step k divides row k by the pivot and clears column k from every other row. N^3
+/// multiply-adds on whole contiguous rows (1.3x faster at N = 30 than N^3 / 2 by an LDL^T factor, its triangular
+/// inverse and the product, whose loops are strided). The pivots are those of the LDL^T factorisation, so A - shift I
+/// is positive definite iff all are positive; false at the first that is not.
 template <int NN = 0>
 inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
