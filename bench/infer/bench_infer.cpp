@@ -264,6 +264,7 @@ void BM_CertifiedDecision30(benchmark::State& state) {
 }
 BENCHMARK(BM_CertifiedDecision30)
     ->Args({128, 12, 1024, 4})
+    ->Args({0, 0, 1024, 4})
     ->Args({0, 0, 1024, 2})
     ->Args({0, 0, 1024, 1})
     ->Args({0, 0, 1024, 0})

@@ -589,9 +589,10 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
         searched = true;
         // A larger lambda_min leaves slack at mu*: drops and exchanges again (B at mu* is still loaded), else the
         // drop pass.
-        const bool smaller = options_.exchange_pairs > 0 && count > lower
-                                 ? load_inverse(shift_) && exchange_search(mask, count, lower)
-                                 : drop_pass(mask, count);
+        bool smaller = false;
+        if (count > lower)
+          smaller = options_.exchange_pairs > 0 ? load_inverse(shift_) && exchange_search(mask, count, lower)
+                                                : drop_pass(mask, count);
         if (smaller) have_lambda_ = false;  // lambda recomputed in finish()
       }
     }
@@ -712,7 +713,8 @@ bool Decider::Impl::add_drop_schur(Decision& out, int& count) noexcept {
 /// exactly `negatives` negative pivots (0: positive definite, the prefix-sharing factor_unpinned; 1: an indefinite
 /// factor, no pivoting), the diagonal of A^{-1} (xgd_) and, per pinned agent a (column i of P), y = L^{-1} e_a,
 /// w = A^{-1} e_a (xy_, xw_; e_a = G_Ua over U's positions) and Z_aa = G_aa - e_a^T A^{-1} e_a (xq_). O(|U|^3 +
-/// |P| |U|^2), the inner loops over contiguous rows. False when the factor does not have that inertia (or a pivot vanishes).
+/// |P| |U|^2), the inner loops over contiguous rows. False when the factor does not have that inertia (or a pivot
+/// vanishes).
 bool Decider::Impl::exchange_setup(const std::uint8_t* mask, int negatives, int& m, int& np) noexcept {
   const int n = n_;
   const double c = model_->decision().pinning_gain;
