@@ -79,6 +79,22 @@ def test_decide_certified_against_exact(model):
         assert r["lambda_min"] == pytest.approx(pdma.rate(g, r["pinning"])["lambda_min"], rel=1e-6)
 
 
+def test_exchange_and_swaps_at_n30(src):
+    # Past 16 agents the exchange search and the rate swaps never add pins (and remove some), and every decision
+    # stays certified: its lambda_min re-computed by pdma.rate (an independent eigen-solve) meets rho*.
+    m30 = pdma.Model.load(str(src / "models" / "n30-ws-k4.json"))
+    plain = pdma.Decider(m30, search_budget=0, rate_candidates=0, exchange_pairs=0, rate_swaps=0)
+    full = pdma.Decider(m30, search_budget=0, rate_candidates=0)
+    fewer = 0
+    for g in sample_graphs(3, n=30, seed0=300):
+        a, b = plain.decide(g), full.decide(g)
+        assert b["certified"] and b["cardinality"] <= a["cardinality"]
+        lam = pdma.rate(g, b["pinning"])["lambda_min"]
+        assert b["lambda_min"] == pytest.approx(lam, rel=1e-6) and 30.0 * lam >= 10.0 * (1 - 1e-9)
+        fewer += b["cardinality"] < a["cardinality"]
+    assert fewer >= 1
+
+
 def test_decide_batch_row_by_row(model):
     graphs = sample_graphs(30)
     X = np.stack([pdma.laplacian_vector(g, dtype=np.float32) for g in graphs])
