@@ -21,7 +21,7 @@ namespace pdma::infer {
 
 enum class Decoding {
   certified,     ///< threshold, repair by score until rho* holds, drop by reverse score while it holds, then the
-                 ///< score-guided searches of DecideOptions (the default)
+                 ///< score-guided, exchange and swap searches of DecideOptions (the default)
   raw,           ///< threshold only: for evaluation; may miss rho*
   guided_exact,  ///< the exact solver (pinning::ExactSolver) warm-started with the scores (branching priority) and
                  ///< the add/drop set (incumbent): the optimum of (33)-(34), identical to the unhinted solver's;
@@ -59,7 +59,10 @@ struct DecideOptions {
   int exchange_pairs = 1024;
   /// Swap search past 16 agents, after the rate search: up to this many swaps (one pin for another agent) that raise
   /// lambda_min, each the best of all swaps of the set by one Schur-complement inertia test at the current
-  /// lambda_min (0 disables it; ignored at N <= 16 and without schur_tests).
+  /// lambda_min (~10 us each at N = 30), then the exchange search again (the drop pass when it is off); 0 disables
+  /// it; ignored at N <= 16 and without schur_tests. Past 16 agents these two searches find what the rank-window
+  /// searches above find and more: search_budget = rate_candidates = 0 is the faster setting there at nearly the same
+  /// quality (models/README.md, N = 30).
   int rate_swaps = 4;
   /// Certified decoding: the tests of the cardinality and rate searches as Schur complements on the unpinned
   /// agents U (S passes at shift s iff I - C B_UU is positive definite, B = (L + (C - s) I)^{-1} computed once per
