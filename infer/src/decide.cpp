@@ -100,6 +100,7 @@ class Decider::Impl {
   bool load_inverse(double shift) noexcept;
   bool load_inverse_at(double shift, double* out) noexcept;
   int factor_unpinned(const int* d, int m) noexcept;
+  double factor_row(const int* d, int k) noexcept;
   int unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept;
   bool certify_lambda(const std::uint8_t* mask) noexcept;
   void finish(Decision& out);
@@ -726,29 +727,17 @@ bool Decider::Impl::exchange_setup(const std::uint8_t* mask, int negatives, int&
     if (mask[order_[r]]) xp_[np++] = order_[r];
     else u[m++] = order_[r];
   }
-  double* lf = sfac_.data();
-  double* wf = swk_.data();
+  const double* lf = sfac_.data();
   double* piv = spiv_.data();
   if (negatives == 0) {
     if (factor_unpinned(u, m) != m) return false;
   } else {
-    // The same left-looking LDL^T as factor_unpinned, accepting negative pivots; the prefix cache is dropped.
+    // The same rows as factor_unpinned, accepting negative pivots; the prefix cache is dropped.
     fac_len_ = 0;
     fac_fail_ = false;
     int neg = 0;
     for (int k = 0; k < m; ++k) {
-      const double* brow = b + static_cast<std::size_t>(u[k]) * n;
-      double* lk = lf + static_cast<std::size_t>(k) * n;
-      double* wk = wf + static_cast<std::size_t>(k) * n;
-      double dk = 1.0 - c * brow[u[k]];
-      for (int j = 0; j < k; ++j) {
-        const double* lj = lf + static_cast<std::size_t>(j) * n;
-        double w = -c * brow[u[j]];
-        for (int t = 0; t < j; ++t) w -= wk[t] * lj[t];
-        wk[j] = w;
-        lk[j] = w * piv[j];
-        dk -= w * lk[j];
-      }
+      const double dk = factor_row(u, k);
       if (!(std::abs(dk) > 1e-12) || !std::isfinite(dk)) return false;
       neg += dk < 0.0;
       piv[k] = 1.0 / dk;
@@ -935,41 +924,45 @@ bool Decider::Impl::load_inverse_at(double shift, double* out) noexcept {
 int Decider::Impl::factor_unpinned(const int* d, int m) noexcept {
   // G = I - C B_UU, U = d[0..m): left-looking LDL^T, row k from rows < k (w_kj = L_kj D_j). The rows of the
   // previous call's leading agents that agree with d are kept.
-  const int n = n_;
-  const double c = model_->decision().pinning_gain;
   int p = 0;
   while (p < fac_len_ && p < m && fac_u_[p] == d[p]) ++p;
   // The previous call failed at row fac_len_ with agent fac_u_[fac_len_]: the same leading agents fail again.
   if (p == fac_len_ && p < m && fac_fail_ && fac_u_[p] == d[p]) return p;
   fac_fail_ = false;
-  const double* b = bcur_;
-  double* lf = sfac_.data();
-  double* wf = swk_.data();
-  double* piv = spiv_.data();
   for (int k = p; k < m; ++k) {
-    const int e = d[k];
-    const double* brow = b + static_cast<std::size_t>(e) * n;
-    double* lk = lf + static_cast<std::size_t>(k) * n;
-    double* wk = wf + static_cast<std::size_t>(k) * n;
-    double dk = 1.0 - c * brow[e];
-    for (int j = 0; j < k; ++j) {
-      const double* lj = lf + static_cast<std::size_t>(j) * n;
-      double w = -c * brow[d[j]];
-      for (int t = 0; t < j; ++t) w -= wk[t] * lj[t];
-      wk[j] = w;
-      lk[j] = w * piv[j];
-      dk -= w * lk[j];
-    }
-    fac_u_[k] = e;
+    const double dk = factor_row(d, k);
+    fac_u_[k] = d[k];
     if (!(dk > 0.0)) {
       fac_len_ = k;
       fac_fail_ = true;
       return k;
     }
-    piv[k] = 1.0 / dk;
+    spiv_[k] = 1.0 / dk;
   }
   fac_len_ = m;
   return m;
+}
+
+double Decider::Impl::factor_row(const int* d, int k) noexcept {
+  // Row k of the left-looking LDL^T of G = I - C B_UU, U = d[0..k], from rows < k (w_kj = L_kj D_j): stores L_kj
+  // and w_kj, returns the pivot D_k (the caller stores its inverse).
+  const int n = n_;
+  const double c = model_->decision().pinning_gain;
+  const double* brow = bcur_ + static_cast<std::size_t>(d[k]) * n;
+  double* lf = sfac_.data();
+  const double* piv = spiv_.data();
+  double* lk = lf + static_cast<std::size_t>(k) * n;
+  double* wk = swk_.data() + static_cast<std::size_t>(k) * n;
+  double dk = 1.0 - c * brow[d[k]];
+  for (int j = 0; j < k; ++j) {
+    const double* lj = lf + static_cast<std::size_t>(j) * n;
+    double w = -c * brow[d[j]];
+    for (int t = 0; t < j; ++t) w -= wk[t] * lj[t];
+    wk[j] = w;
+    lk[j] = w * piv[j];
+    dk -= w * lk[j];
+  }
+  return dk;
 }
 
 int Decider::Impl::unpinned_of_ranks(std::uint32_t ranks, int* d) const noexcept {
