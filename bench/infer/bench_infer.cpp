@@ -1,7 +1,8 @@
 // Inference latency at N = 10: the forward pass alone (and with each dense kernel, the generic
 // one as the baseline), one certified decision (with and without the rate), a raw decision, batch throughput, a
 // fixed pass of decisions for instruction counts, and the exact solver on the same graphs as the baseline of the
-// same run. Uses the shipped model models/n10-ws-k4.json (a 55-128-128-10 MLP).
+// same run. Uses the shipped model models/n10-ws-k4.json (a 55-128-128-10 MLP); the *30 benchmarks do the same at
+// N = 30 with models/n30-ws-k4.json and the certified decoder's settings past 16 agents.
 //   build-infer/bench/infer/bench_infer --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -20,43 +21,96 @@
 
 namespace {
 
-const pdma::infer::Model& model() {
-  static const pdma::infer::Model m =
-      pdma::infer::load_model(std::filesystem::path(PDMA_SOURCE_DIR) / "models/n10-ws-k4.json");
-  return m;
+using Graphs = std::vector<pdma::pinning::Graph>;
+
+pdma::infer::Model shipped(const char* name) {
+  return pdma::infer::load_model(std::filesystem::path(PDMA_SOURCE_DIR) / "models" / name);
 }
 
-/// Watts-Strogatz (k = 4, p = 0.2) disruption paths, disconnected ends included: the dataset's distribution.
-const std::vector<pdma::pinning::Graph>& graphs() {
-  static const std::vector<pdma::pinning::Graph> g = [] {
-    std::vector<pdma::pinning::Graph> out;
-    pdma::pinning::Rng rng(2024);
-    while (out.size() < 4096) {
-      const auto base = pdma::pinning::connected_watts_strogatz(10, 4, 0.2, rng);
-      for (auto& x : pdma::pinning::disruption_sequence(base, rng, true)) out.push_back(std::move(x));
-    }
-    out.resize(4096);
-    return out;
-  }();
+/// `count` graphs of Watts-Strogatz (k = 4, p = 0.2) disruption paths on n agents, disconnected ends included: the
+/// datasets' distribution.
+Graphs ws_paths(int n, std::size_t count, std::uint64_t seed) {
+  Graphs out;
+  pdma::pinning::Rng rng(seed);
+  while (out.size() < count) {
+    const auto base = pdma::pinning::connected_watts_strogatz(n, 4, 0.2, rng);
+    for (auto& x : pdma::pinning::disruption_sequence(base, rng, true)) out.push_back(std::move(x));
+  }
+  out.resize(count);
+  return out;
+}
+
+/// N = 10: models/n10-ws-k4.json (a 55-128-128-10 MLP) on 4,096 graphs.
+const pdma::infer::Model& model() {
+  static const pdma::infer::Model m = shipped("n10-ws-k4.json");
+  return m;
+}
+const Graphs& graphs() {
+  static const Graphs g = ws_paths(10, 4096, 2024);
   return g;
 }
 
-/// Forward passes of `m` over the bench graphs, one per iteration.
-void forward_loop(benchmark::State& state, const pdma::infer::Model& m) {
+/// Median of the recorded single-call wall times (s) as the counter p50_us.
+void report_p50(benchmark::State& state, std::vector<double>& lat, std::size_t calls) {
+  lat.resize(std::min<std::size_t>(calls, lat.size()));
+  std::nth_element(lat.begin(), lat.begin() + lat.size() / 2, lat.end());
+  state.counters["p50_us"] = benchmark::Counter(lat.empty() ? 0.0 : lat[lat.size() / 2] * 1e6);
+}
+
+/// Forward passes of `m` over `graphs`, one per iteration.
+void forward_loop(benchmark::State& state, const pdma::infer::Model& m, const Graphs& graphs) {
   std::vector<std::vector<float>> in;
-  for (const auto& g : graphs()) {
+  for (const auto& g : graphs) {
     in.emplace_back(m.input_size());
     pdma::pinning::vectorize_laplacian(g, in.back().data());
   }
   std::vector<float> out(m.n_agents()), scratch(m.scratch_size());
   std::size_t k = 0;
   for (auto _ : state) {
-    m.forward(in[k++ & 4095].data(), out.data(), scratch.data());
+    m.forward(in[k++ % in.size()].data(), out.data(), scratch.data());
     benchmark::DoNotOptimize(out.data());
   }
+  state.SetLabel(std::string(pdma::infer::to_string(m.forward_kernel())));
 }
 
-void BM_Forward(benchmark::State& state) { forward_loop(state, model()); }
+/// Time is the mean over the graphs, taken in turn; counter p50_us is the median single-decision wall time (steady
+/// clock around each call, ~30 ns of clock overhead included), the latency figure of docs/performance.md.
+void decide_loop(benchmark::State& state, const pdma::infer::Model& m, const Graphs& graphs,
+                 pdma::infer::DecideOptions o) {
+  pdma::infer::Decider d(m, o);
+  std::vector<double> lat(1 << 16);
+  std::size_t k = 0, feasible = 0, pins = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto& r = d.decide(graphs[k % graphs.size()]);
+    lat[k & 0xffff] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++k;
+    feasible += r.feasible;
+    pins += r.pinning.size();
+    benchmark::DoNotOptimize(&r);
+  }
+  report_p50(state, lat, k);
+  state.counters["feasible"] = benchmark::Counter(double(feasible) / state.iterations());
+  state.counters["mean_pins"] = benchmark::Counter(double(pins) / state.iterations());
+}
+
+/// The exact solver on the same graphs: the baseline of the same run.
+void exact_loop(benchmark::State& state, const pdma::pinning::RateParams& params, const Graphs& graphs) {
+  const pdma::pinning::ExactSolver solver(params);
+  std::vector<double> lat(1 << 16);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = solver.solve(graphs[k % graphs.size()]);
+    lat[k & 0xffff] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++k;
+    benchmark::DoNotOptimize(r.rate);
+  }
+  report_p50(state, lat, k);
+}
+
+void BM_Forward(benchmark::State& state) { forward_loop(state, model(), graphs()); }
+
 BENCHMARK(BM_Forward);
 
 /// The forward pass with each dense kernel (0 generic, 1 avx2, 2 avx512; the same bits, see ForwardKernel): the
@@ -68,33 +122,11 @@ void BM_ForwardKernel(benchmark::State& state) {
     state.SkipWithError("kernel not supported on this CPU");
     return;
   }
-  forward_loop(state, model().with_forward_kernel(kernel));
-  state.SetLabel(std::string(pdma::infer::to_string(kernel)));
+  forward_loop(state, model().with_forward_kernel(kernel), graphs());
 }
 BENCHMARK(BM_ForwardKernel)->DenseRange(0, 2);
 
-/// Time is the mean over the 4,096 graphs; counter p50_us is the median single-decision wall time (steady clock
-/// around each call, ~30 ns of clock overhead included), the latency figure of docs/performance.md.
-void decide_bench(benchmark::State& state, pdma::infer::DecideOptions o) {
-  pdma::infer::Decider d(model(), o);
-  const auto& g = graphs();
-  std::vector<double> lat(1 << 16);
-  std::size_t k = 0, feasible = 0, pins = 0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto& r = d.decide(g[k & 4095]);
-    lat[k & 0xffff] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ++k;
-    feasible += r.feasible;
-    pins += r.pinning.size();
-    benchmark::DoNotOptimize(&r);
-  }
-  lat.resize(std::min<std::size_t>(k, lat.size()));
-  std::nth_element(lat.begin(), lat.begin() + lat.size() / 2, lat.end());
-  state.counters["p50_us"] = benchmark::Counter(lat.empty() ? 0.0 : lat[lat.size() / 2] * 1e6);
-  state.counters["feasible"] = benchmark::Counter(double(feasible) / state.iterations());
-  state.counters["mean_pins"] = benchmark::Counter(double(pins) / state.iterations());
-}
+void decide_bench(benchmark::State& state, pdma::infer::DecideOptions o) { decide_loop(state, model(), graphs(), o); }
 
 void BM_CertifiedDecision(benchmark::State& state) { decide_bench(state, {}); }
 BENCHMARK(BM_CertifiedDecision);
@@ -174,82 +206,26 @@ void BM_BatchCertified(benchmark::State& state) {
 }
 BENCHMARK(BM_BatchCertified)->Arg(64)->Arg(256);
 
-void BM_ExactSolver(benchmark::State& state) {
-  const pdma::pinning::ExactSolver solver(model().decision());
-  const auto& g = graphs();
-  std::vector<double> lat(1 << 16);
-  std::size_t k = 0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    auto r = solver.solve(g[k & 4095]);
-    lat[k & 0xffff] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ++k;
-    benchmark::DoNotOptimize(r.rate);
-  }
-  lat.resize(std::min<std::size_t>(k, lat.size()));
-  std::nth_element(lat.begin(), lat.begin() + lat.size() / 2, lat.end());
-  state.counters["p50_us"] = benchmark::Counter(lat.empty() ? 0.0 : lat[lat.size() / 2] * 1e6);
-}
+void BM_ExactSolver(benchmark::State& state) { exact_loop(state, model().decision(), graphs()); }
 BENCHMARK(BM_ExactSolver);
 
 // N = 30: the shipped models/n30-ws-k4.json (465-384-384-30) on 512 graphs of its dataset's distribution
 // (WS(30, 4, 0.2) disruption paths), the exact solver on the same graphs as the baseline of the same run.
 
 const pdma::infer::Model& model30() {
-  static const pdma::infer::Model m =
-      pdma::infer::load_model(std::filesystem::path(PDMA_SOURCE_DIR) / "models/n30-ws-k4.json");
+  static const pdma::infer::Model m = shipped("n30-ws-k4.json");
   return m;
 }
-
-const std::vector<pdma::pinning::Graph>& graphs30() {
-  static const std::vector<pdma::pinning::Graph> g = [] {
-    std::vector<pdma::pinning::Graph> out;
-    pdma::pinning::Rng rng(2030);
-    while (out.size() < 512) {
-      const auto base = pdma::pinning::connected_watts_strogatz(30, 4, 0.2, rng);
-      for (auto& x : pdma::pinning::disruption_sequence(base, rng, true)) out.push_back(std::move(x));
-    }
-    out.resize(512);
-    return out;
-  }();
+const Graphs& graphs30() {
+  static const Graphs g = ws_paths(30, 512, 2030);
   return g;
 }
 
-/// Single decisions over the 512 graphs in turn; counters as decide_bench.
 void decide30_bench(benchmark::State& state, pdma::infer::DecideOptions o) {
-  pdma::infer::Decider d(model30(), o);
-  const auto& g = graphs30();
-  std::vector<double> lat(1 << 16);
-  std::size_t k = 0, pins = 0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto& r = d.decide(g[k % g.size()]);
-    lat[k & 0xffff] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ++k;
-    pins += r.pinning.size();
-    benchmark::DoNotOptimize(&r);
-  }
-  lat.resize(std::min<std::size_t>(k, lat.size()));
-  std::nth_element(lat.begin(), lat.begin() + lat.size() / 2, lat.end());
-  state.counters["p50_us"] = benchmark::Counter(lat.empty() ? 0.0 : lat[lat.size() / 2] * 1e6);
-  state.counters["mean_pins"] = benchmark::Counter(double(pins) / state.iterations());
+  decide_loop(state, model30(), graphs30(), o);
 }
 
-void BM_Forward30(benchmark::State& state) {
-  const auto& m = model30();
-  std::vector<std::vector<float>> in;
-  for (const auto& g : graphs30()) {
-    in.emplace_back(m.input_size());
-    pdma::pinning::vectorize_laplacian(g, in.back().data());
-  }
-  std::vector<float> out(m.n_agents()), scratch(m.scratch_size());
-  std::size_t k = 0;
-  for (auto _ : state) {
-    m.forward(in[k++ % in.size()].data(), out.data(), scratch.data());
-    benchmark::DoNotOptimize(out.data());
-  }
-  state.SetLabel(std::string(pdma::infer::to_string(m.forward_kernel())));
-}
+void BM_Forward30(benchmark::State& state) { forward_loop(state, model30(), graphs30()); }
 BENCHMARK(BM_Forward30);
 
 /// Certified decision at N = 30: search budget range(0), rate candidates range(1), exchange pairs range(2), rate
@@ -278,20 +254,7 @@ void BM_RawDecision30(benchmark::State& state) {
 }
 BENCHMARK(BM_RawDecision30);
 
-void BM_ExactSolver30(benchmark::State& state) {
-  const pdma::pinning::ExactSolver solver(model30().decision());
-  const auto& g = graphs30();
-  std::vector<double> lat;
-  std::size_t k = 0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    auto r = solver.solve(g[k++ % g.size()]);
-    lat.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    benchmark::DoNotOptimize(r.rate);
-  }
-  std::nth_element(lat.begin(), lat.begin() + lat.size() / 2, lat.end());
-  state.counters["p50_us"] = benchmark::Counter(lat.empty() ? 0.0 : lat[lat.size() / 2] * 1e6);
-}
+void BM_ExactSolver30(benchmark::State& state) { exact_loop(state, model30().decision(), graphs30()); }
 BENCHMARK(BM_ExactSolver30)->Iterations(512);
 
 }  // namespace
