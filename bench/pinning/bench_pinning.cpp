@@ -6,6 +6,7 @@
 //       bench_pinning --benchmark_filter='(Ga|Greedy|Degree)/(30|100)$' --benchmark_min_time=0.01   (one pass each)
 //       bench_pinning --benchmark_filter='BM_GaVsExact/(10|20|30)/300'   (GA against exact along disruption paths)
 //       bench_pinning --benchmark_filter='BM_GaVsExact/[0-9]+/[0-9]+/1'  (the same on the generator's own graphs)
+//       bench_pinning --benchmark_filter='BM_GaVsExact/50/20/1'          (N = 50: seconds per graph for the exact solver)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -245,6 +246,7 @@ void BM_GaVsExact(benchmark::State& state) {
 }
 BENCHMARK(BM_GaVsExact)->Args({10, 300, 0})->Args({20, 300, 0})->Args({30, 300, 0})->Args({40, 300, 0})
     ->Args({40, 30, 0})->Args({10, 300, 1})->Args({20, 300, 1})->Args({30, 300, 1})->Args({40, 100, 1})
+    ->Args({50, 20, 1})
     ->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
