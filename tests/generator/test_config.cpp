@@ -1,6 +1,7 @@
 // Config parsing: every bad setting is refused with the file, the field and what was expected.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
 #include "pdma/core/error.hpp"
@@ -145,6 +146,40 @@ TEST(GeneratorConfig, FirstDifferenceNamesTheField) {
   b.topology.k = 2;
   EXPECT_EQ(pdma::generator::first_difference(a.canonical_json(), b.canonical_json()), "topology.k");
   EXPECT_EQ(pdma::generator::first_difference(a.canonical_json(), a.canonical_json()), "");
+}
+
+// Every dataset config the repository ships reads and validates (the scale chains' configs are run by
+// scale_chain_tests; the others only by hand).
+TEST(GeneratorConfig, EveryShippedDatasetConfigReads) {
+  namespace fs = std::filesystem;
+  int count = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(PDMA_SOURCE_DIR) / "datasets")) {
+    if (entry.path().extension() != ".json") continue;
+    SCOPED_TRACE(entry.path().string());
+    EXPECT_NO_THROW((void)pdma::generator::read_config_file(entry.path()));
+    ++count;
+  }
+  EXPECT_GE(count, 8);
+}
+
+// The proven N = 50 test set holds the graphs of the first topologies of the GA-labelled one: the same generator
+// settings and seed (topology t draws from derive_seed(seed, {t}), whatever the labeller and the topology count),
+// fewer topologies, labels run to proof.
+TEST(GeneratorConfig, ProvenN50TestSetIsAPrefixOfTheGaTestSet) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(PDMA_SOURCE_DIR) / "datasets";
+  const auto ga = pdma::generator::read_config_file(dir / "n50-ws-k4.test.json");
+  const auto exact = pdma::generator::read_config_file(dir / "n50-ws-k4.test-exact.json");
+  EXPECT_EQ(ga.label_solver(), pdma::pinning::SolverKind::ga);
+  EXPECT_EQ(exact.label_solver(), pdma::pinning::SolverKind::exact);
+  EXPECT_EQ(exact.exact_node_limit, 0);
+  EXPECT_LE(exact.n_topologies, ga.n_topologies);
+  nlohmann::json a = ga.to_json(), b = exact.to_json();
+  for (const char* key : {"description", "labeler", "n_topologies", "ga", "exact_node_limit", "chunk_size"}) {
+    a.erase(key);
+    b.erase(key);
+  }
+  EXPECT_EQ(a, b);
 }
 
 }  // namespace
