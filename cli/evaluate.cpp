@@ -16,8 +16,8 @@ struct EvaluateArgs {
   std::string model, data;
   bool json = false;
   std::size_t max_samples = 0, latency_samples = 5000, solver_samples = 1000, ga_samples = 20;
-  int search_budget = pdma::infer::DecideOptions{}.search_budget;
-  int rate_candidates = pdma::infer::DecideOptions{}.rate_candidates;
+  double solver_time_limit = pdma::trainer::EvaluateOptions{}.solver_time_limit;
+  int search_budget = -1, rate_candidates = -1;  // -1: not given (the decoder's default for the model's N)
   int exchange_pairs = pdma::infer::DecideOptions{}.exchange_pairs;
   int rate_swaps = pdma::infer::DecideOptions{}.rate_swaps;
 };
@@ -30,8 +30,9 @@ void run(const EvaluateArgs& a) {
   o.latency_samples = a.latency_samples;
   o.solver_samples = a.solver_samples;
   o.ga_samples = a.ga_samples;
-  o.certified.search_budget = a.search_budget;
-  o.certified.rate_candidates = a.rate_candidates;
+  o.solver_time_limit = a.solver_time_limit;
+  if (a.search_budget >= 0) o.certified.search_budget = a.search_budget;
+  if (a.rate_candidates >= 0) o.certified.rate_candidates = a.rate_candidates;
   o.certified.exchange_pairs = a.exchange_pairs;
   o.certified.rate_swaps = a.rate_swaps;
   const EvaluationReport r = evaluate(model, data, o);
@@ -52,11 +53,17 @@ const pdma::cli::Registration reg{"evaluate", [](CLI::App& app) {
   sub->add_option("--solver-samples", args->solver_samples,
                   "Graphs the exact solver is timed on (N <= 24, or when every label is proven optimal)");
   sub->add_option("--ga-samples", args->ga_samples, "Graphs the GA is timed on (GA-labelled datasets)");
+  sub->add_option("--solver-time-limit", args->solver_time_limit,
+                  "Seconds each solver timing (exact, GA) may take: it stops after fewer graphs (0 = no limit)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--search-budget", args->search_budget,
-                  "Certified decoding: extra Cholesky checks for the score-guided cardinality search (0 = off)")
+                  "Certified decoding: extra Cholesky checks for the score-guided cardinality search (0 = off; "
+                  "default 128 up to 16 agents, 0 beyond)")
       ->check(CLI::Range(0, 1000000));
   sub->add_option("--rate-candidates", args->rate_candidates,
-                  "Certified decoding: other sets of the same cardinality tried for a larger lambda_min (0 = off)")
+                  "Certified decoding: other sets of the same cardinality tried for a larger lambda_min (0 = off; "
+                  "default 12 up to 16 agents, 0 beyond)")
       ->check(CLI::Range(0, 1000000));
   sub->add_option("--exchange-pairs", args->exchange_pairs,
                   "Certified decoding past 16 agents: pin pairs examined by the exchange search (0 = off)")

@@ -229,7 +229,7 @@ void BM_Forward30(benchmark::State& state) { forward_loop(state, model30(), grap
 BENCHMARK(BM_Forward30);
 
 /// Certified decision at N = 30: search budget range(0), rate candidates range(1), exchange pairs range(2), rate
-/// swaps range(3) (128/12/1024/4 is the default; 0/0/0/0 the add/drop pass alone).
+/// swaps range(3) (0/0/1024/4 is the default at this N; 0/0/0/0 the add/drop pass alone).
 void BM_CertifiedDecision30(benchmark::State& state) {
   pdma::infer::DecideOptions o;
   o.search_budget = static_cast<int>(state.range(0));

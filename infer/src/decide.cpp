@@ -30,6 +30,14 @@ pinning::PinningResult as_pinning_result(const Decision& d, const pinning::RateP
   r.elapsed_s = d.elapsed_s;
   return r;
 }
+DecideOptions resolved(DecideOptions options, int n_agents) {
+  // The rank-window searches by default up to kNeighbourhoodSearchAgents agents (the header says why).
+  const bool small = n_agents <= kNeighbourhoodSearchAgents;
+  if (!options.search_budget) options.search_budget = small ? 128 : 0;
+  if (!options.rate_candidates) options.rate_candidates = small ? 12 : 0;
+  return options;
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -43,7 +51,7 @@ namespace dk = pinning::detail;
 /// Above this many agents the add and drop passes of SchurTests decoding are Schur complements (one |U| x |U| LDL^T
 /// and a row per drop) instead of N x N LDL^T tests; at or below it the N x N tests are cheaper than forming B and
 /// the decisions stay those of the reference path bit for bit.
-constexpr int kSchurAddDropAgents = 16;
+constexpr int kSchurAddDropAgents = kNeighbourhoodSearchAgents;
 
 /// Positive-definiteness of A = L + C Psi - shift I (the LDL^T test); `lap` is the N x N Laplacian, row-major,
 /// `work` N x N scratch. NN > 0: N fixed at compile time.
@@ -298,22 +306,22 @@ double Decider::Impl::lambda_min(const std::uint8_t* mask) {
 }
 
 Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_t max_batch)
-    : model_(&model), options_(options), n_(model.n_agents()), d_(model.input_size()),
+    : model_(&model), options_(resolved(options, model.n_agents())), n_(model.n_agents()), d_(model.input_size()),
       max_batch_(max_batch), evaluator_(model.n_agents(), model.decision()), exact_(model.decision()) {
   if (options_.threshold >= 0.0f && !(options_.threshold > 0.0f && options_.threshold < 1.0f))
     throw std::invalid_argument("DecideOptions.threshold: expected a value in (0, 1) or < 0 for the model's, got " +
                                 std::to_string(options_.threshold));
-  if (options_.rate_candidates < 0)
+  if (*options_.rate_candidates < 0)
     throw std::invalid_argument("DecideOptions.rate_candidates: expected >= 0, got " +
-                                std::to_string(options_.rate_candidates));
+                                std::to_string(*options_.rate_candidates));
   if (options_.rate_swaps < 0)
     throw std::invalid_argument("DecideOptions.rate_swaps: expected >= 0, got " + std::to_string(options_.rate_swaps));
   if (options_.exchange_pairs < 0)
     throw std::invalid_argument("DecideOptions.exchange_pairs: expected >= 0, got " +
                                 std::to_string(options_.exchange_pairs));
-  if (options_.search_budget < 0)
+  if (*options_.search_budget < 0)
     throw std::invalid_argument("DecideOptions.search_budget: expected >= 0, got " +
-                                std::to_string(options_.search_budget));
+                                std::to_string(*options_.search_budget));
   if (max_batch_ < 1) throw std::invalid_argument("Decider: max_batch must be >= 1");
   hint_.priority.reserve(n_);
   hint_.incumbent.reserve(n_);
@@ -502,14 +510,14 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
   } else if (!add_drop(out, count)) {
     return true;  // all agents miss rho*: never certified
   }
-  if (options_.search_budget > 0 || options_.rate_candidates > 0 || options_.exchange_pairs > 0 ||
+  if (*options_.search_budget > 0 || *options_.rate_candidates > 0 || options_.exchange_pairs > 0 ||
       options_.rate_swaps > 0) {
     const auto hits = [this](std::uint32_t ranks) {  // a pin in every component
       for (int q = 0; q < n_comp_; ++q)
         if (!comp_fixed_[q] && (ranks & comp_ranks_[q]) == 0) return false;
       return true;
     };
-    long long budget = options_.search_budget;
+    long long budget = *options_.search_budget;
     if (budget > 0 && count > component_bound()) {
       if (!tests.begin_cardinality()) return false;
       const int lower = std::max(component_bound(), eigenvalues_below(lap_.data(), n_, shift_, chol_.data()));
@@ -545,14 +553,14 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
       }
     }
     const bool swaps = Tests::schur && options_.rate_swaps > 0 && n_ > kSchurAddDropAgents;
-    if ((options_.rate_candidates > 0 || swaps) && count < n_) {
+    if ((*options_.rate_candidates > 0 || swaps) && count < n_) {
       lambda_ = lambda_min_from(mask, shift_, false);
       have_lambda_ = true;
       lambda_certified_ = false;
       for (int i = 0; i < n_; ++i) best_[i] = mask[i];
       bool changed = false;
       set_window(count);
-      if (options_.rate_candidates > 0 && count - rank_base_ <= search_ranks_) {
+      if (*options_.rate_candidates > 0 && count - rank_base_ <= search_ranks_) {
         // The incumbent's window bits; `outside`: it is no candidate (an agent past the window pinned, or one below
         // it not pinned).
         std::uint32_t own = 0;
@@ -566,7 +574,7 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
         if (!tests.begin_rate(lambda_ + 1e-12 * std::max(1.0, lambda_))) return false;
         int tested = 0;
         for (const std::uint32_t ranks : subsets_[count - rank_base_]) {
-          if (tested >= options_.rate_candidates) break;
+          if (tested >= *options_.rate_candidates) break;
           if ((ranks == own && !outside) || !hits(ranks)) continue;
           ++tested;
           const double s = lambda_ + 1e-12 * std::max(1.0, lambda_);

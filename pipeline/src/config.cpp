@@ -2,6 +2,7 @@
 #include "pdma/pipeline/config.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 #include <stdexcept>
 
@@ -101,12 +102,19 @@ PipelineConfig parse_pipeline_config(const nlohmann::json& j, const std::string&
     c.evaluate.latency_samples = e.get_or<std::size_t>("latency_samples", c.evaluate.latency_samples);
     c.evaluate.solver_samples = e.get_or<std::size_t>("solver_samples", c.evaluate.solver_samples);
     c.evaluate.ga_samples = e.get_or<std::size_t>("ga_samples", c.evaluate.ga_samples);
-    c.evaluate.search_budget = e.get_or<int>("search_budget", c.evaluate.search_budget);
-    if (c.evaluate.search_budget < 0 || c.evaluate.search_budget > 1000000)
-      e.fail("search_budget", "expected 0..1000000");
-    c.evaluate.rate_candidates = e.get_or<int>("rate_candidates", c.evaluate.rate_candidates);
-    if (c.evaluate.rate_candidates < 0 || c.evaluate.rate_candidates > 1000000)
-      e.fail("rate_candidates", "expected 0..1000000");
+    c.evaluate.solver_time_limit = e.get_or<double>("solver_time_limit", c.evaluate.solver_time_limit);
+    if (!std::isfinite(c.evaluate.solver_time_limit) || c.evaluate.solver_time_limit < 0.0)
+      e.fail("solver_time_limit", "expected seconds >= 0 (0 = no limit)");
+    if (e.has("search_budget")) {
+      c.evaluate.search_budget = e.get<int>("search_budget");
+      if (*c.evaluate.search_budget < 0 || *c.evaluate.search_budget > 1000000)
+        e.fail("search_budget", "expected 0..1000000");
+    }
+    if (e.has("rate_candidates")) {
+      c.evaluate.rate_candidates = e.get<int>("rate_candidates");
+      if (*c.evaluate.rate_candidates < 0 || *c.evaluate.rate_candidates > 1000000)
+        e.fail("rate_candidates", "expected 0..1000000");
+    }
     c.evaluate.exchange_pairs = e.get_or<int>("exchange_pairs", c.evaluate.exchange_pairs);
     if (c.evaluate.exchange_pairs < 0 || c.evaluate.exchange_pairs > 1000000)
       e.fail("exchange_pairs", "expected 0..1000000");
@@ -200,8 +208,10 @@ nlohmann::json PipelineConfig::to_json() const {
             {"latency_samples", evaluate.latency_samples},
             {"solver_samples", evaluate.solver_samples},
             {"ga_samples", evaluate.ga_samples},
-            {"search_budget", evaluate.search_budget},
-            {"rate_candidates", evaluate.rate_candidates},
+            {"solver_time_limit", evaluate.solver_time_limit},
+            {"search_budget", evaluate.search_budget ? nlohmann::json(*evaluate.search_budget) : nlohmann::json(nullptr)},
+            {"rate_candidates",
+             evaluate.rate_candidates ? nlohmann::json(*evaluate.rate_candidates) : nlohmann::json(nullptr)},
             {"exchange_pairs", evaluate.exchange_pairs},
             {"rate_swaps", evaluate.rate_swaps}}},
           {"simulation",

@@ -171,11 +171,15 @@ std::string write_report(const ReportContext& c) {
   // ---- evaluation ----
   if (const Stamp* s = find(c, "evaluate")) {
     const json& i = s->info;
+    infer::DecideOptions asked;
+    asked.search_budget = cfg.evaluate.search_budget;
+    asked.rate_candidates = cfg.evaluate.rate_candidates;
+    const infer::DecideOptions used = infer::resolved(asked, cfg.dataset.n_agents);
     o << "## Evaluation on the independent test set\n\n";
     o << "`pdma::trainer::evaluate` on `data/test.h5` (" << i["raw"].value("samples", 0LL)
       << " samples, generator seed " << cfg.test_set.seed << "; the model was trained on seed " << cfg.dataset.seed
-      << "). Certified decoding: search budget " << cfg.evaluate.search_budget << ", rate candidates "
-      << cfg.evaluate.rate_candidates << ", exchange pairs " << cfg.evaluate.exchange_pairs
+      << "). Certified decoding: search budget " << *used.search_budget << ", rate candidates "
+      << *used.rate_candidates << ", exchange pairs " << cfg.evaluate.exchange_pairs
       << ", rate swaps " << cfg.evaluate.rate_swaps << ".\n\n";
     o << "| decoding | exact set | cardinality-optimal | feasible (rate >= rho*) | repaired | rate ratio mean | "
          "rate ratio min |\n| --- | --- | --- | --- | --- | --- | --- |\n";
@@ -323,18 +327,21 @@ std::string write_report(const ReportContext& c) {
     << quote_arg(cfg.trainer_source == "inline" ? "TRAINER.json" : cfg.trainer_source)
     << " --out model/model.json\n";
   o << "pdma evaluate --model model/model.json --data data/test.h5";
-  // Only the settings that differ from the decoder's defaults (the command's own defaults).
-  const infer::DecideOptions defaults;
-  if (cfg.evaluate.search_budget != defaults.search_budget)
-    o << " --search-budget " << cfg.evaluate.search_budget;
-  if (cfg.evaluate.rate_candidates != defaults.rate_candidates)
-    o << " --rate-candidates " << cfg.evaluate.rate_candidates;
+  // Only the settings that differ from the decoder's defaults for this N (the command's own defaults).
+  const infer::DecideOptions defaults = infer::resolved({}, cfg.dataset.n_agents);
+  if (cfg.evaluate.search_budget && cfg.evaluate.search_budget != defaults.search_budget)
+    o << " --search-budget " << *cfg.evaluate.search_budget;
+  if (cfg.evaluate.rate_candidates && cfg.evaluate.rate_candidates != defaults.rate_candidates)
+    o << " --rate-candidates " << *cfg.evaluate.rate_candidates;
   if (cfg.evaluate.exchange_pairs != defaults.exchange_pairs)
     o << " --exchange-pairs " << cfg.evaluate.exchange_pairs;
   if (cfg.evaluate.rate_swaps != defaults.rate_swaps) o << " --rate-swaps " << cfg.evaluate.rate_swaps;
   if (cfg.evaluate.max_samples) o << " --max-samples " << cfg.evaluate.max_samples;
   o << " --latency-samples " << cfg.evaluate.latency_samples << " --solver-samples " << cfg.evaluate.solver_samples
-    << " --ga-samples " << cfg.evaluate.ga_samples << "\n";
+    << " --ga-samples " << cfg.evaluate.ga_samples;
+  if (cfg.evaluate.solver_time_limit != trainer::EvaluateOptions{}.solver_time_limit)
+    o << " --solver-time-limit " << cfg.evaluate.solver_time_limit;
+  o << "\n";
   for (const auto& spec : cfg.runs) {
     const Stamp* s = find(c, "run:" + spec.name);
     const std::string policy = s ? s->info.value("policy", "") : "";

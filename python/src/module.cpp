@@ -336,7 +336,8 @@ PYBIND11_MODULE(_pdma, m) {
 
   py::class_<PyDecider>(m, "Decider", "Certified DNN pinning decisions with one model (thread-safe; one lock).")
       .def(py::init([](const PyModel& pm, const std::string& decoding, std::optional<float> threshold,
-                       int search_budget, int rate_candidates, int exchange_pairs, int rate_swaps,
+                       std::optional<int> search_budget, std::optional<int> rate_candidates, int exchange_pairs,
+                       int rate_swaps,
                        std::size_t max_batch) {
              auto d = std::make_unique<PyDecider>();
              d->model = pm.model;
@@ -348,8 +349,8 @@ PYBIND11_MODULE(_pdma, m) {
                  throw InputError("threshold = " + std::to_string(*threshold) + ": expected a value in (0, 1)");
                d->options.threshold = *threshold;
              }
-             if (search_budget < 0) throw InputError("search_budget: expected >= 0");
-             if (rate_candidates < 0) throw InputError("rate_candidates: expected >= 0");
+             if (search_budget && *search_budget < 0) throw InputError("search_budget: expected >= 0 or None");
+             if (rate_candidates && *rate_candidates < 0) throw InputError("rate_candidates: expected >= 0 or None");
              if (exchange_pairs < 0) throw InputError("exchange_pairs: expected >= 0");
              if (rate_swaps < 0) throw InputError("rate_swaps: expected >= 0");
              if (max_batch < 1) throw InputError("max_batch: expected >= 1");
@@ -360,10 +361,11 @@ PYBIND11_MODULE(_pdma, m) {
              d->decider = std::make_unique<pdma::infer::Decider>(*d->model, d->options, max_batch);
              return d;
            }), py::arg("model"), py::arg("decoding") = "certified", py::arg("threshold") = py::none(),
-           py::arg("search_budget") = 128, py::arg("rate_candidates") = 12,
+           py::arg("search_budget") = py::none(), py::arg("rate_candidates") = py::none(),
            py::arg("exchange_pairs") = pdma::infer::DecideOptions{}.exchange_pairs,
            py::arg("rate_swaps") = pdma::infer::DecideOptions{}.rate_swaps, py::arg("max_batch") = 256,
-           "A decoder for `model` (certified, raw or guided_exact decoding; the defaults of `pdma decide --model`).")
+           "A decoder for `model` (certified, raw or guided_exact decoding; the defaults of `pdma decide --model`; "
+           "search_budget / rate_candidates None: 128 / 12 up to 16 agents, 0 beyond).")
       .def("decide", [](PyDecider& d, const Graph& g) {
             std::lock_guard<std::mutex> hold(d.lock);
             return decision_dict(d, d.decider->decide(g));

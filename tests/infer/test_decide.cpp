@@ -483,6 +483,38 @@ TEST(Decider, CopiesOwnTheirWorkspaceAndDecideOnThreadsOfTheirOwn) {
   EXPECT_EQ(&copies.back().model(), &model);
 }
 
+TEST(Decider, RankWindowSearchesDefaultToOnUpToSixteenAgentsAndOffBeyond) {
+  // Unset: 128 / 12 up to 16 agents, 0 / 0 past them; a value given is kept at any N. Past 16 agents the unset
+  // decoder decides exactly as one given 0 / 0 (and, on some graph, unlike one given 128 / 12).
+  for (const int n : {10, 16}) {
+    const Decider d(test::random_model(n, {8}, 3));
+    EXPECT_EQ(d.options().search_budget, 128) << n;
+    EXPECT_EQ(d.options().rate_candidates, 12) << n;
+  }
+  const Model model = test::random_model(20, {24}, 80);
+  DecideOptions off, on, given;
+  off.search_budget = off.rate_candidates = 0;
+  on.search_budget = 128;
+  on.rate_candidates = 12;
+  given.search_budget = 5;
+  Decider unset(model), zero(model, off), windows(model, on), five(model, given);
+  EXPECT_EQ(unset.options().search_budget, 0);
+  EXPECT_EQ(unset.options().rate_candidates, 0);
+  EXPECT_EQ(five.options().search_budget, 5);
+  EXPECT_EQ(five.options().rate_candidates, 0);
+  EXPECT_EQ(infer::resolved({}, 17).search_budget, 0);
+  EXPECT_EQ(infer::resolved({}, 16).search_budget, 128);
+  std::size_t differs = 0;
+  for (const auto& g : graph_zoo(20, 60, 77)) {
+    const Decision& du = unset.decide(g);
+    const Decision& dz = zero.decide(g);
+    ASSERT_EQ(du.pinning, dz.pinning) << pinning::graph_to_json(g);
+    ASSERT_EQ(du.rate, dz.rate);
+    differs += windows.decide(g).pinning != du.pinning;
+  }
+  EXPECT_GT(differs, 0u);
+}
+
 TEST(Decider, BadOptionsThrow) {
   const Model model = test::random_model(10, {8}, 1);
   DecideOptions o;

@@ -126,6 +126,8 @@ TEST(Pipeline, BadConfigsAreRefusedNamingFileAndField) {
       {"evaluate range", [](json& c) { c["evaluate"]["search_budget"] = -1; }, "field 'evaluate.search_budget'"},
       {"exchange range", [](json& c) { c["evaluate"]["exchange_pairs"] = -2; }, "field 'evaluate.exchange_pairs'"},
       {"swaps range", [](json& c) { c["evaluate"]["rate_swaps"] = 2000000; }, "field 'evaluate.rate_swaps'"},
+      {"solver time", [](json& c) { c["evaluate"]["solver_time_limit"] = -1.0; },
+       "field 'evaluate.solver_time_limit': expected seconds >= 0"},
       {"run name", [](json& c) { c["simulation"]["runs"][0]["name"] = "Case 1"; },
        "field 'simulation.runs[0].name': expected 1-64 characters"},
       {"duplicate run", [](json& c) { c["simulation"]["runs"][1]["name"] = "case1"; },

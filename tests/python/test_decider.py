@@ -176,7 +176,8 @@ def test_decide_wrong_n(model):
 @pytest.mark.parametrize("kwargs,msg", [
     ({"decoding": "greedy"}, "decoding = 'greedy': expected certified, raw or guided_exact"),
     ({"threshold": 1.5}, "threshold = 1.500000: expected a value in (0, 1)"),
-    ({"search_budget": -1}, "search_budget: expected >= 0"),
+    ({"search_budget": -1}, "search_budget: expected >= 0 or None"),
+    ({"rate_candidates": -3}, "rate_candidates: expected >= 0 or None"),
     ({"exchange_pairs": -1}, "exchange_pairs: expected >= 0"),
     ({"rate_swaps": -1}, "rate_swaps: expected >= 0"),
     ({"max_batch": 0}, "max_batch: expected >= 1"),

@@ -172,6 +172,25 @@ TEST(Trainer, ModelFileRoundTripAndHistory) {
   EXPECT_NE(to_text(rep2).find("against the labeller"), std::string::npos);
 }
 
+TEST(Evaluate, SolverTimeLimitEndsTheSolverTimingEarly) {
+  const TrainingData data = exact_labelled(8, 40, 3);
+  TrainerConfig c = small_config();
+  c.epochs = 1;
+  const TrainResult trained = train(data, c);
+  EvaluateOptions eo;
+  eo.latency_samples = 30;
+  eo.solver_samples = 25;
+  eo.label_margins = false;
+  eo.solver_time_limit = 0.0;  // no limit: every requested graph
+  EXPECT_EQ(evaluate(trained.model.value(), data, eo).exact_solver.samples, 25u);
+  eo.solver_time_limit = 1e-300;  // spent by the first solve: no second one starts
+  const EvaluationReport capped = evaluate(trained.model.value(), data, eo);
+  EXPECT_EQ(capped.exact_solver.samples, 1u);
+  EXPECT_NE(to_text(capped).find("exact solver (1 graph)"), std::string::npos);
+  eo.solver_time_limit = -1.0;
+  EXPECT_THROW(evaluate(trained.model.value(), data, eo), std::invalid_argument);
+}
+
 TEST(Evaluate, LabelMarginsAgreeWithABruteForceAndFindSymmetricTies) {
   TrainingData data = exact_labelled(7, 6, 9);
   const std::size_t random_samples = data.size();

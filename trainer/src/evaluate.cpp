@@ -35,6 +35,21 @@ Latency percentiles(std::vector<double> t) {
   return l;
 }
 
+/// Times solve(s) for s = 0, 1, ... < count, stopping early once the solves so far took limit_s seconds (> 0).
+template <class Solve>
+Latency time_solves(std::size_t count, double limit_s, Solve&& solve) {
+  std::vector<double> t;
+  t.reserve(count);
+  double total = 0.0;
+  for (std::size_t s = 0; s < count && !(limit_s > 0.0 && total >= limit_s); ++s) {
+    const auto t0 = Clock::now();
+    solve(s);
+    t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    total += t.back();
+  }
+  return percentiles(std::move(t));
+}
+
 bool same_set(const infer::Decision& d, const std::uint8_t* label, int n) {
   for (int i = 0; i < n; ++i)
     if ((d.mask[i] != 0) != (label[i] != 0)) return false;
@@ -202,6 +217,9 @@ nlohmann::json latency_json(const Latency& l) {
 
 EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in, const EvaluateOptions& options) {
   data_in.check();
+  if (!std::isfinite(options.solver_time_limit) || options.solver_time_limit < 0.0)
+    throw std::invalid_argument("EvaluateOptions.solver_time_limit: expected seconds >= 0 (0 = no limit), got " +
+                                std::to_string(options.solver_time_limit));
   if (data_in.n_agents != model.n_agents())
     throw InputError("the dataset " + data_in.name + " has N = " + std::to_string(data_in.n_agents) +
                      " agents, the model " + model.source() + " is for N = " + std::to_string(model.n_agents()));
@@ -317,14 +335,9 @@ EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in
     const std::size_t G = data_in.labeler == "ga" ? std::min(options.ga_samples, T) : 0;
     if (G > 0) {
       const pinning::GaSolver ga(model.decision(), pinning::GaSettings{});
-      std::vector<double> t(G);
-      for (std::size_t s = 0; s < G; ++s) {
-        const auto t0 = Clock::now();
-        const auto r = ga.solve(graphs[s], s);
-        t[s] = std::chrono::duration<double>(Clock::now() - t0).count();
-        if (r.cardinality < 0) throw std::logic_error("unreachable");
-      }
-      rep.ga_solver = percentiles(std::move(t));
+      rep.ga_solver = time_solves(G, options.solver_time_limit, [&](std::size_t s) {
+        if (ga.solve(graphs[s], s).cardinality < 0) throw std::logic_error("unreachable");
+      });
     }
     // Unbudgeted exact solves finish quickly to N = 24 on any graph; beyond, only where every label was proven
     // optimal (the labeller finished these graphs, so timing them ends too).
@@ -332,14 +345,9 @@ EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in
     const std::size_t E = solves_finish ? std::min(options.solver_samples, T) : 0;
     if (E > 0) {
       const pinning::ExactSolver solver(model.decision());
-      std::vector<double> t(E);
-      for (std::size_t s = 0; s < E; ++s) {
-        const auto t0 = Clock::now();
-        const auto r = solver.solve(graphs[s]);
-        t[s] = std::chrono::duration<double>(Clock::now() - t0).count();
-        if (r.cardinality < 0) throw std::logic_error("unreachable");
-      }
-      rep.exact_solver = percentiles(std::move(t));
+      rep.exact_solver = time_solves(E, options.solver_time_limit, [&](std::size_t s) {
+        if (solver.solve(graphs[s]).cardinality < 0) throw std::logic_error("unreachable");
+      });
     }
   }
   return rep;
@@ -467,8 +475,18 @@ std::string to_text(const EvaluationReport& r) {
     lat("certified decision", r.certified_decision);
     lat("certified decision, no rate", r.certified_decision_no_rate);
     lat("raw decision", r.raw_decision);
-    if (r.exact_solver.samples) lat("exact solver", r.exact_solver);
-    if (r.ga_solver.samples) lat("GA (labeller)", r.ga_solver);
+    // The solvers are timed on the first graphs only (solver_samples, ga_samples, solver_time_limit).
+    char name[64];
+    if (r.exact_solver.samples) {
+      std::snprintf(name, sizeof name, "exact solver (%zu graph%s)", r.exact_solver.samples,
+                    r.exact_solver.samples == 1 ? "" : "s");
+      lat(name, r.exact_solver);
+    }
+    if (r.ga_solver.samples) {
+      std::snprintf(name, sizeof name, "GA, the labeller (%zu graph%s)", r.ga_solver.samples,
+                    r.ga_solver.samples == 1 ? "" : "s");
+      lat(name, r.ga_solver);
+    }
     std::snprintf(line, sizeof line, "  batch throughput (certified)     %.0f decisions/s\n", r.batch_decisions_per_s);
     o << line;
     if (r.certified_decision.p50 > 0 && r.ga_solver.samples) {

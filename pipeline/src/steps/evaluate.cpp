@@ -23,8 +23,9 @@ class EvaluateStep final : public Step {
             {"latency_samples", e.latency_samples},
             {"solver_samples", e.solver_samples},
             {"ga_samples", e.ga_samples},
-            {"search_budget", e.search_budget},
-            {"rate_candidates", e.rate_candidates},
+            {"solver_time_limit", e.solver_time_limit},
+            {"search_budget", e.search_budget ? json(*e.search_budget) : json(nullptr)},
+            {"rate_candidates", e.rate_candidates ? json(*e.rate_candidates) : json(nullptr)},
             {"exchange_pairs", e.exchange_pairs},
             {"rate_swaps", e.rate_swaps}};
   }
@@ -40,6 +41,7 @@ class EvaluateStep final : public Step {
     eo.latency_samples = cfg_.evaluate.latency_samples;
     eo.solver_samples = cfg_.evaluate.solver_samples;
     eo.ga_samples = cfg_.evaluate.ga_samples;
+    eo.solver_time_limit = cfg_.evaluate.solver_time_limit;
     eo.certified.search_budget = cfg_.evaluate.search_budget;
     eo.certified.rate_candidates = cfg_.evaluate.rate_candidates;
     eo.certified.exchange_pairs = cfg_.evaluate.exchange_pairs;

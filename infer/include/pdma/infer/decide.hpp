@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -28,6 +29,10 @@ enum class Decoding {
                  ///< any N <= 64 (run to proof). Allocates one PinSet per decision (inside pinning::ExactSolver::solve).
 };
 
+/// Agents up to which the rank-window searches (DecideOptions::search_budget, rate_candidates) run by default, and
+/// past which the exchange and swap searches (exchange_pairs, rate_swaps) act.
+inline constexpr int kNeighbourhoodSearchAgents = 16;
+
 /// Settings of a Decider (validated in its constructor; std::invalid_argument names the field).
 struct DecideOptions {
   Decoding decoding = Decoding::certified;
@@ -42,15 +47,17 @@ struct DecideOptions {
   /// that size ends the search without a check (2 of 3 graphs of the n10 distribution). At each cardinality c the
   /// candidates, in order of rank sum, pin the top-scored agents and vary the rest over a window of 12 ranks: for
   /// N <= 12 the window is every agent (all subsets of size c); beyond, the top c - 6 ranks are pinned (at most
-  /// N - 12) and the remaining pins chosen among the next 12 (0 disables it). The default meets the certified
-  /// targets on the n10 test set (cardinality-optimal >= 99%, rate ratio >= 0.99); 0 and 0 give the
-  /// fastest decision (docs/performance.md).
-  int search_budget = 128;
+  /// N - 12) and the remaining pins chosen among the next 12 (0 disables it). Unset: 128 up to
+  /// kNeighbourhoodSearchAgents agents, where it meets the certified targets on the n10 test set
+  /// (cardinality-optimal >= 99%, rate ratio >= 0.99), and 0 beyond, where the exchange and swap searches find what
+  /// the rank windows find and more in less time (models/README.md, N = 30). 0 and 0 give the fastest decision
+  /// (docs/performance.md). Decider::options() reports the value in use.
+  std::optional<int> search_budget;
   /// Rate search once the cardinality is settled: up to this many other sets of that cardinality, built from the
   /// top-scored agents in order of rank sum (the same window), are tested for a larger lambda_min (a Cholesky test of
   /// L + C Psi - lambda_best I each; an inverse iteration only when one wins); the fastest is kept (0 disables it).
-  /// Raises the rate towards the optimum of (34).
-  int rate_candidates = 12;
+  /// Raises the rate towards the optimum of (34). Unset: 12 up to kNeighbourhoodSearchAgents agents, 0 beyond.
+  std::optional<int> rate_candidates;
   /// Exchange search past 16 agents, after the cardinality search: moves that drop one pin, or drop two and pin one
   /// other agent, keeping rho*, applied while one exists (never below the proven lower bound); the whole
   /// neighbourhood of a set is tested at once by Schur complements (inertia of I - C B on the unpinned agents plus the
@@ -62,7 +69,7 @@ struct DecideOptions {
   /// lambda_min (~10 us each at N = 30), then the exchange search again (the drop pass when it is off); 0 disables
   /// it; ignored at N <= 16 and without schur_tests. Past 16 agents these two searches find what the rank-window
   /// searches above find and more: search_budget = rate_candidates = 0 is the faster setting there at nearly the same
-  /// quality (models/README.md, N = 30).
+  /// quality (models/README.md, N = 30), and their default.
   int rate_swaps = 4;
   /// Certified decoding: the tests of the cardinality and rate searches as Schur complements on the unpinned
   /// agents U (S passes at shift s iff I - C B_UU is positive definite, B = (L + (C - s) I)^{-1} computed once per
@@ -71,6 +78,9 @@ struct DecideOptions {
   /// reruns). false: every test N x N (the reference path; the same decisions, up to verdicts within rounding).
   bool schur_tests = true;
 };
+
+/// `options` with its unset fields given their defaults for N = n_agents (what Decider::options() reports).
+DecideOptions resolved(DecideOptions options, int n_agents);
 
 /// One decision. Vectors are sized at construction of the Decider; decide() only overwrites them.
 struct Decision {
@@ -102,7 +112,7 @@ class Decider {
 
   /// The model decisions are made with.
   const Model& model() const noexcept;
-  /// The validated settings.
+  /// The validated settings, the unset ones filled with the values in use for the model's N.
   const DecideOptions& options() const noexcept;
 
   /// Decides for a graph; the reference stays valid until the next call. Throws pdma::InputError when the graph's

@@ -13,6 +13,7 @@
 #include "pdma/generator/config.hpp"
 #include "pdma/infer/decide.hpp"
 #include "pdma/simulation/scenario.hpp"
+#include "pdma/trainer/evaluate.hpp"
 #include "pdma/trainer/trainer.hpp"
 
 namespace pdma::pipeline {
@@ -30,10 +31,12 @@ struct EvaluateSettings {
   std::size_t latency_samples = 5000;   ///< graphs timed one decision at a time
   std::size_t solver_samples = 1000;    ///< graphs the exact solver is timed on
   std::size_t ga_samples = 20;          ///< graphs the GA is timed on (GA-labelled test sets)
-  /// Certified decoding: score-guided search budget (0 = off); the inference library's default.
-  int search_budget = infer::DecideOptions{}.search_budget;
-  /// Certified decoding: same-cardinality rate search (0 = off); the inference library's default.
-  int rate_candidates = infer::DecideOptions{}.rate_candidates;
+  /// Seconds each solver timing may take (fewer graphs then; 0 = no limit); the evaluation's default.
+  double solver_time_limit = trainer::EvaluateOptions{}.solver_time_limit;
+  /// Certified decoding: score-guided search budget (0 = off); unset: the inference library's default for the N.
+  std::optional<int> search_budget;
+  /// Certified decoding: same-cardinality rate search (0 = off); unset: the inference library's default for the N.
+  std::optional<int> rate_candidates;
   /// Certified decoding past 16 agents: exchange search pairs (0 = off); the inference library's default.
   int exchange_pairs = infer::DecideOptions{}.exchange_pairs;
   /// Certified decoding past 16 agents: rate swaps (0 = off); the inference library's default.

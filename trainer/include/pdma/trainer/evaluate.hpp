@@ -23,6 +23,9 @@ struct EvaluateOptions {
   std::size_t latency_samples = 5000;  ///< graphs timed one decision at a time (0 = no timing)
   std::size_t solver_samples = 1000;   ///< graphs the exact solver is timed on (0 = none)
   std::size_t ga_samples = 20;         ///< graphs the GA is timed on for GA-labelled datasets (0 = none)
+  /// Seconds each solver timing (exact, GA) may take: no solve starts once its solves so far took this long, so it
+  /// ends after fewer graphs than solver_samples / ga_samples (at least one; 0 = no limit). Validated by evaluate().
+  double solver_time_limit = 300.0;
   std::size_t batch = 256;          ///< batch size of the throughput measurement
   /// Label margins (LabelMargins): every set of the label's cardinality is tested, so only for N <= 12 and
   /// proven-optimal labels.
