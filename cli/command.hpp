@@ -7,6 +7,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "pdma/infer/decide.hpp"
+
 namespace pdma::cli {
 
 /// Adds one subcommand (with its options and callback) to the top-level app.
@@ -15,6 +17,41 @@ using Setup = std::function<void(CLI::App& app)>;
 /// Registers a subcommand; define one `static const Registration` per subcommand file.
 struct Registration {
   Registration(std::string name, Setup setup);
+};
+
+/// The certified decoder's searches as options of a subcommand (pdma decide --model, pdma evaluate); the ones not
+/// given keep infer::DecideOptions' defaults (for the rank windows: by the model's N).
+struct DecoderArgs {
+  int search_budget = -1, rate_candidates = -1, exchange_pairs = -1, rate_swaps = -1;  // -1: not given
+
+  void add_to(CLI::App* sub) {
+    const infer::DecideOptions d;
+    sub->add_option("--search-budget", search_budget,
+                    "Certified decoding: extra Cholesky checks for the score-guided cardinality search (0 = off; "
+                    "default 128 up to 16 agents, 0 beyond)")
+        ->check(CLI::Range(0, 1000000));
+    sub->add_option("--rate-candidates", rate_candidates,
+                    "Certified decoding: other sets of the same cardinality tried for a larger lambda_min (0 = off; "
+                    "default 12 up to 16 agents, 0 beyond)")
+        ->check(CLI::Range(0, 1000000));
+    sub->add_option("--exchange-pairs", exchange_pairs,
+                    "Certified decoding past 16 agents: pin pairs examined by the exchange search (0 = off; default " +
+                        std::to_string(d.exchange_pairs) + ")")
+        ->check(CLI::Range(0, 1000000));
+    sub->add_option("--rate-swaps", rate_swaps,
+                    "Certified decoding past 16 agents: swaps raising lambda_min after the rate search (0 = off; "
+                    "default " + std::to_string(d.rate_swaps) + ")")
+        ->check(CLI::Range(0, 1000000));
+  }
+  bool given() const noexcept {
+    return search_budget >= 0 || rate_candidates >= 0 || exchange_pairs >= 0 || rate_swaps >= 0;
+  }
+  void apply(infer::DecideOptions& o) const {
+    if (search_budget >= 0) o.search_budget = search_budget;
+    if (rate_candidates >= 0) o.rate_candidates = rate_candidates;
+    if (exchange_pairs >= 0) o.exchange_pairs = exchange_pairs;
+    if (rate_swaps >= 0) o.rate_swaps = rate_swaps;
+  }
 };
 
 /// Sets the process exit code for a command that completes but reports failure (e.g. a check that found

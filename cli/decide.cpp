@@ -38,6 +38,7 @@ struct DecideOptions {
   bool stable = false;
   double min_damping = 0.0;  ///< --stable: required margin sigma (1/s)
   double time_limit = 0.0;   ///< seconds of the exact solver (0 = run to proof)
+  pdma::cli::DecoderArgs decoder;  ///< --model: the certified decoder's searches
 };
 
 double checked_gain(double v, const char* option) {
@@ -96,8 +97,9 @@ void write_answer(std::ostream& out, const std::string& graph_path, const Graph&
       << "feasible:     " << (r.feasible ? "yes" : "no") << "\n";
 }
 
-// `--model M.json`: the certified DNN decision (infer::Decider, default options) with the decoder's figures; the
-// gains are the model's (the ones its decisions are certified against). `--compare`: the exact optimum beside it.
+// `--model M.json`: the certified DNN decision (infer::Decider, its defaults unless the decoder options are given)
+// with the decoder's figures; the gains are the model's (the ones its decisions are certified against). `--compare`:
+// the exact optimum beside it.
 void run_model(const DecideOptions& o) {
   const pdma::infer::Model model = pdma::infer::load_model(o.model);
   const RateParams& params = model.decision();
@@ -116,7 +118,9 @@ void run_model(const DecideOptions& o) {
   if (g.n_agents() != model.n_agents())
     throw pdma::InputError(o.graph + ": " + std::to_string(g.n_agents()) + " agents; the model " + o.model + " is for " +
                            std::to_string(model.n_agents()));
-  pdma::infer::Decider decider(model);
+  pdma::infer::DecideOptions decode;
+  o.decoder.apply(decode);
+  pdma::infer::Decider decider(model, decode);
   const pdma::infer::Decision& d = decider.decide(g);
   const PinningResult r = pdma::infer::as_pinning_result(d, params);
   PinningResult ex;
@@ -154,6 +158,9 @@ void run_model(const DecideOptions& o) {
 void run(const DecideOptions& o) {
   if (!o.model.empty()) return run_model(o);
   if (o.compare) throw pdma::InputError("--compare needs --model (the DNN decision to compare with the exact solver)");
+  if (o.decoder.given())
+    throw pdma::InputError("--search-budget, --rate-candidates, --exchange-pairs and --rate-swaps need --model (they "
+                           "set the certified decoder of its DNN decision)");
   const RateParams params(checked_gain(o.control_gain, "--control-gain"), checked_gain(o.pinning_gain, "--pinning-gain"),
                           checked_gain(o.rho_star, "--rho-star"));
   const Graph g = read_graph_file(o.graph);
@@ -216,6 +223,7 @@ const pdma::cli::Registration reg{"decide", [](CLI::App& app) {
   sub->add_flag("--json", opts->json, "print one JSON object");
   auto* model = sub->add_option("--model", opts->model, "certified DNN decision of this model file (gains: the model's)");
   sub->add_flag("--compare", opts->compare, "with --model: the exact solver's answer beside it");
+  opts->decoder.add_to(sub);
   model->excludes(sub->get_option("--set"))->excludes(sub->get_option("--solver"))->excludes(sub->get_option("--seed"));
   sub->add_option("--case", opts->case_file, "--stable: microgrid case (cases/*.json) checked by its linearisation");
   auto* stable =

@@ -17,9 +17,7 @@ struct EvaluateArgs {
   bool json = false;
   std::size_t max_samples = 0, latency_samples = 5000, solver_samples = 1000, ga_samples = 20;
   double solver_time_limit = pdma::trainer::EvaluateOptions{}.solver_time_limit;
-  int search_budget = -1, rate_candidates = -1;  // -1: not given (the decoder's default for the model's N)
-  int exchange_pairs = pdma::infer::DecideOptions{}.exchange_pairs;
-  int rate_swaps = pdma::infer::DecideOptions{}.rate_swaps;
+  pdma::cli::DecoderArgs decoder;
 };
 
 void run(const EvaluateArgs& a) {
@@ -31,10 +29,7 @@ void run(const EvaluateArgs& a) {
   o.solver_samples = a.solver_samples;
   o.ga_samples = a.ga_samples;
   o.solver_time_limit = a.solver_time_limit;
-  if (a.search_budget >= 0) o.certified.search_budget = a.search_budget;
-  if (a.rate_candidates >= 0) o.certified.rate_candidates = a.rate_candidates;
-  o.certified.exchange_pairs = a.exchange_pairs;
-  o.certified.rate_swaps = a.rate_swaps;
+  a.decoder.apply(o.certified);
   const EvaluationReport r = evaluate(model, data, o);
   if (a.json) std::cout << to_json(r).dump() << "\n";
   else std::cout << to_text(r);
@@ -57,20 +52,7 @@ const pdma::cli::Registration reg{"evaluate", [](CLI::App& app) {
                   "Seconds each solver timing (exact, GA) may take: it stops after fewer graphs (0 = no limit)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  sub->add_option("--search-budget", args->search_budget,
-                  "Certified decoding: extra Cholesky checks for the score-guided cardinality search (0 = off; "
-                  "default 128 up to 16 agents, 0 beyond)")
-      ->check(CLI::Range(0, 1000000));
-  sub->add_option("--rate-candidates", args->rate_candidates,
-                  "Certified decoding: other sets of the same cardinality tried for a larger lambda_min (0 = off; "
-                  "default 12 up to 16 agents, 0 beyond)")
-      ->check(CLI::Range(0, 1000000));
-  sub->add_option("--exchange-pairs", args->exchange_pairs,
-                  "Certified decoding past 16 agents: pin pairs examined by the exchange search (0 = off)")
-      ->check(CLI::Range(0, 1000000));
-  sub->add_option("--rate-swaps", args->rate_swaps,
-                  "Certified decoding past 16 agents: swaps raising lambda_min after the rate search (0 = off)")
-      ->check(CLI::Range(0, 1000000));
+  args->decoder.add_to(sub);
   sub->callback([args] { run(*args); });
 }};
 

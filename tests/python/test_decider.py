@@ -217,6 +217,31 @@ def test_cli_decide_model_compare(cli, model_path, src):
     assert "solver:       dnn" in text and "dnn / exact:" in text
 
 
+def test_cli_decide_model_decoder_options(cli, src, tmp_path):
+    # `pdma decide --model` with the decoder's searches set decides as pdma.Decider with the same settings; without
+    # them, as the defaults (past 16 agents: no rank-window searches).
+    m30_path = src / "models" / "n30-ws-k4.json"
+    m30 = pdma.Model.load(str(m30_path))
+    settings = [({}, {}),
+                ({"search_budget": 128, "rate_candidates": 12},
+                 ["--search-budget", 128, "--rate-candidates", 12]),
+                ({"rate_swaps": 0}, ["--rate-swaps", 0]),
+                ({"exchange_pairs": 0, "rate_swaps": 0}, ["--exchange-pairs", 0, "--rate-swaps", 0])]
+    distinct = 0
+    for i, g in enumerate(sample_graphs(1, n=30, seed0=310)[:3]):
+        p = tmp_path / f"g{i}.json"
+        g.save(p)
+        rates = set()
+        for kwargs, flags in settings:
+            want = pdma.Decider(m30, **kwargs).decide(g)
+            got = cli.json("decide", "--graph", p, "--model", m30_path, "--json", *flags)
+            assert got["pinning"] == want["pinning"] and got["rate"] == pytest.approx(want["rate"], rel=1e-12)
+            rates.add(round(want["rate"], 9))
+        distinct += len(rates) > 1
+    assert distinct >= 1  # the settings matter on these graphs: options the command ignored would fail above
+    assert "need --model" in cli.error("decide", "--graph", tmp_path / "g0.json", "--rate-swaps", 2)
+
+
 def test_cli_decide_model_errors(cli, model_path, src):
     g = src / "cases" / "comm" / "paper-ga.json"
     assert "the gains given on the command line differ" in cli.error("decide", "--graph", g, "--model", model_path,
