@@ -80,7 +80,10 @@ inline int gather(const float* __restrict x, int in, int block, float* __restric
   int nnz = 0;
   int k = 0;
 #if PDMA_DENSE_WIDTH >= 16
-  // 16 at a time: compress-store the non-zero values and their offsets (x != 0 as in C++: NaN counts).
+  // 16 at a time: the non-zero values and their offsets compressed in a register (x != 0 as in C++: NaN counts),
+  // then stored whole: nnz <= k, so the 16 floats stay inside the `in` of each array, and the entries past the
+  // new nnz are overwritten by the next store or never read. (A compress-store to memory does the same in one
+  // instruction but is microcoded on some CPUs: ~1.4x slower forward passes on AMD Zen 4.)
   const __m512 zero = _mm512_setzero_ps();
   const __m512 step = _mm512_set1_ps(static_cast<float>(16 * block));
   __m512 offset = _mm512_mul_ps(_mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
@@ -88,8 +91,8 @@ inline int gather(const float* __restrict x, int in, int block, float* __restric
   for (; k + 16 <= in; k += 16) {
     const __m512 v = _mm512_loadu_ps(x + k);
     const __mmask16 m = _mm512_cmp_ps_mask(v, zero, _CMP_NEQ_UQ);
-    _mm512_mask_compressstoreu_ps(nzv + nnz, m, v);
-    _mm512_mask_compressstoreu_ps(nzo + nnz, m, offset);
+    _mm512_storeu_ps(nzv + nnz, _mm512_maskz_compress_ps(m, v));
+    _mm512_storeu_ps(nzo + nnz, _mm512_maskz_compress_ps(m, offset));
     nnz += __builtin_popcount(m);
     offset = _mm512_add_ps(offset, step);
   }
