@@ -115,15 +115,16 @@ BENCHMARK(BM_Forward);
 
 /// The forward pass with each dense kernel (0 generic, 1 avx2, 2 avx512; the same bits, see ForwardKernel): the
 /// generic one is the baseline of the same run.
-void BM_ForwardKernel(benchmark::State& state) {
+void forward_kernel_loop(benchmark::State& state, const pdma::infer::Model& m, const Graphs& g) {
   const auto kernel = std::array{pdma::infer::ForwardKernel::generic, pdma::infer::ForwardKernel::avx2,
                                  pdma::infer::ForwardKernel::avx512}[state.range(0)];
   if (!pdma::infer::forward_kernel_supported(kernel)) {
     state.SkipWithError("kernel not supported on this CPU");
     return;
   }
-  forward_loop(state, model().with_forward_kernel(kernel), graphs());
+  forward_loop(state, m.with_forward_kernel(kernel), g);
 }
+void BM_ForwardKernel(benchmark::State& state) { forward_kernel_loop(state, model(), graphs()); }
 BENCHMARK(BM_ForwardKernel)->DenseRange(0, 2);
 
 void decide_bench(benchmark::State& state, pdma::infer::DecideOptions o) { decide_loop(state, model(), graphs(), o); }
@@ -227,6 +228,9 @@ void decide30_bench(benchmark::State& state, pdma::infer::DecideOptions o) {
 
 void BM_Forward30(benchmark::State& state) { forward_loop(state, model30(), graphs30()); }
 BENCHMARK(BM_Forward30);
+/// The N = 30 forward pass with each dense kernel (as BM_ForwardKernel).
+void BM_ForwardKernel30(benchmark::State& state) { forward_kernel_loop(state, model30(), graphs30()); }
+BENCHMARK(BM_ForwardKernel30)->DenseRange(0, 2);
 
 /// Certified decision at N = 30: search budget range(0), rate candidates range(1), exchange pairs range(2), rate
 /// swaps range(3) (0/0/1024/4 is the default at this N; 0/0/0/0 the add/drop pass alone).
