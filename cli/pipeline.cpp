@@ -71,8 +71,8 @@ const pdma::cli::Registration reg{"pipeline", [](CLI::App& app) {
   sub->add_option("--config", args->config, "Pipeline config (JSON, docs/pipeline.md)")->capture_default_str();
   sub->add_option("--out", args->out, "Output folder")->capture_default_str();
   sub->add_flag("--force", args->force, "Rerun every step, up to date or not");
-  sub->add_option("--rerun", args->rerun, "Rerun this step (repeatable): dataset, test_set, train, evaluate, "
-                                          "run:NAME, figures, report");
+  sub->add_option("--rerun", args->rerun, "Rerun this step (repeatable): dataset, test_set, [proven_test_set,] "
+                                          "train, evaluate, [evaluate_proven,] run:NAME, figures, report");
   sub->add_option("--threads", args->threads, "Generator and trainer threads (0 = all cores; default: the config's)")
       ->check(CLI::Range(0, 1024));
   sub->add_flag("--quiet", args->quiet, "No step lines on stderr (the report path is still printed)");

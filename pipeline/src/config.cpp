@@ -85,6 +85,8 @@ PipelineConfig parse_pipeline_config(const nlohmann::json& j, const std::string&
   auto parse_gen = [](const nlohmann::json& g, const std::string& src) { return generator::parse_config(g, src); };
   c.dataset = sub_config(r, "dataset", base_dir, c.dataset_source, parse_gen);
   c.test_set = sub_config(r, "test_set", base_dir, c.test_set_source, parse_gen);
+  if (r.has("proven_test_set"))
+    c.proven_test_set = sub_config(r, "proven_test_set", base_dir, c.proven_test_set_source, parse_gen);
   auto parse_trainer = [](const nlohmann::json& t, const std::string& src) {
     trainer::TrainerConfig tc = trainer::TrainerConfig::from_json(t, src);
     try {
@@ -184,6 +186,24 @@ void PipelineConfig::validate() const {
   if (t.seed == d.seed)
     fail("test_set.config.seed", "expected a seed different from the dataset's (" + std::to_string(d.seed) +
                                      "): the test set must be independent of the training data");
+  if (proven_test_set) {
+    const auto& p = *proven_test_set;
+    if (p.n_agents != d.n_agents)
+      fail("proven_test_set.config.n_agents", "expected the dataset's N = " + std::to_string(d.n_agents) +
+                                                  ", got " + std::to_string(p.n_agents));
+    if (p.rate.control_gain != d.rate.control_gain || p.rate.pinning_gain != d.rate.pinning_gain ||
+        p.rate.rho_star != d.rate.rho_star)
+      fail("proven_test_set.config", "expected the dataset's gains (control_gain, pinning_gain, rho_star): the "
+                                     "labels must answer the same problem (33)-(34)");
+    if (p.label_solver() != pinning::SolverKind::exact)
+      fail("proven_test_set.config.labeler",
+           "expected \"exact\" (the optimum the model is compared with), got \"" +
+               std::string(generator::to_string(p.labeler)) + "\" (labels by " +
+               std::string(pinning::to_string(p.label_solver())) + ")");
+    if (p.seed == d.seed)
+      fail("proven_test_set.config.seed", "expected a seed different from the dataset's (" + std::to_string(d.seed) +
+                                              "): the test set must be independent of the training data");
+  }
   if (threads < 0) fail("threads", "expected >= 0");
   if (until < 0) fail("simulation.until", "expected >= 0");
   if (!runs.empty() && case_file.empty()) fail("simulation.case", "missing key");
@@ -196,7 +216,7 @@ nlohmann::json PipelineConfig::to_json() const {
                          {"scenario", r.scenario.string()},
                          {"policy", r.policy ? nlohmann::json(std::string(simulation::to_string(*r.policy)))
                                              : nlohmann::json(nullptr)}});
-  return {{"format", "pdma-pipeline"},
+  nlohmann::json j = {{"format", "pdma-pipeline"},
           {"version", 1},
           {"description", description},
           {"threads", threads},
@@ -216,6 +236,9 @@ nlohmann::json PipelineConfig::to_json() const {
             {"rate_swaps", evaluate.rate_swaps}}},
           {"simulation",
            {{"case", case_file.string()}, {"until", until}, {"figures", figures}, {"runs", runs_json}}}};
+  if (proven_test_set)  // only when given: the canonical form of the configs without it is unchanged
+    j["proven_test_set"] = {{"source", proven_test_set_source}, {"config", proven_test_set->to_json()}};
+  return j;
 }
 
 }  // namespace pdma::pipeline

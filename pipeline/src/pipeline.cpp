@@ -109,8 +109,11 @@ std::vector<std::unique_ptr<Step>> make_steps(const PipelineConfig& cfg) {
   std::vector<std::unique_ptr<Step>> steps;
   steps.push_back(detail::make_generation_step("dataset", cfg.dataset, detail::kTrainFile));
   steps.push_back(detail::make_generation_step("test_set", cfg.test_set, detail::kTestFile));
+  if (cfg.proven_test_set)
+    steps.push_back(detail::make_generation_step("proven_test_set", *cfg.proven_test_set, detail::kProvenTestFile));
   steps.push_back(detail::make_train_step(cfg));
-  steps.push_back(detail::make_evaluate_step(cfg));
+  steps.push_back(detail::make_evaluate_step(cfg, detail::TestSet::independent));
+  if (cfg.proven_test_set) steps.push_back(detail::make_evaluate_step(cfg, detail::TestSet::proven));
   for (const RunSpec& spec : cfg.runs) steps.push_back(detail::make_simulation_step(cfg, spec));
   if (cfg.figures && !cfg.runs.empty()) steps.push_back(detail::make_figures_step(cfg));
   steps.push_back(detail::make_report_step(cfg, step_names(cfg)));
@@ -120,7 +123,10 @@ std::vector<std::unique_ptr<Step>> make_steps(const PipelineConfig& cfg) {
 }  // namespace
 
 std::vector<std::string> step_names(const PipelineConfig& config) {
-  std::vector<std::string> n = {"dataset", "test_set", "train", "evaluate"};
+  std::vector<std::string> n = {"dataset", "test_set"};
+  if (config.proven_test_set) n.push_back("proven_test_set");
+  n.insert(n.end(), {"train", "evaluate"});
+  if (config.proven_test_set) n.push_back("evaluate_proven");
   for (const auto& r : config.runs) n.push_back("run:" + r.name);
   if (config.figures && !config.runs.empty()) n.push_back("figures");
   n.push_back("report");

@@ -89,6 +89,55 @@ std::string machine_description() {
          " logical cores, " + f("%.1f GiB", gib);
 }
 
+namespace {
+
+/// The decoding, label-margin and latency tables of one evaluation (its stamp's info); `stem`: its files.
+void evaluation_tables(std::ostream& o, const json& i, const std::string& stem) {
+  o << "| decoding | exact set | cardinality-optimal | feasible (rate >= rho*) | repaired | rate ratio mean | "
+       "rate ratio min |\n| --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const char* d : {"raw", "certified"}) {
+    const json& m = i[d];
+    o << "| " << d << " | " << f("%.4f", num(m, "exact_set")) << " | " << f("%.4f", num(m, "cardinality_optimal"))
+      << " | " << f("%.4f", num(m, "feasible")) << " | " << f("%.4f", num(m, "repaired")) << " | "
+      << f("%.4f", num(m, "rate_ratio_mean")) << " | " << f("%.4f", num(m, "rate_ratio_min")) << " |\n";
+  }
+  if (const json& lm = i.value("label_margins", json::object()); lm.value("samples", 0LL) > 0) {
+    o << "\nLabel margins: how far each label's lambda_min stands above the best other set of its cardinality, "
+         "relative (median "
+      << f("%.4f", num(lm, "median")) << "; exact ties " << f("%.4f", num(lm, "exact_ties"))
+      << "). A small margin is a near-tie that the network must resolve from the Laplacian alone.\n\n"
+         "| margin | share of samples | raw exact set | certified exact set |\n| --- | --- | --- | --- |\n";
+    double lower = 0;
+    for (const json& b : lm["bins"]) {
+      const std::string range = b["margin_below"].is_null()
+                                    ? ">= " + f("%g", lower)
+                                    : "[" + f("%g", lower) + ", " + f("%g", b["margin_below"].get<double>()) + ")";
+      o << "| " << range << " | " << f("%.3f", num(b, "samples") / std::max(1.0, num(lm, "samples"))) << " | "
+        << f("%.4f", num(b, "raw_exact_set")) << " | " << f("%.4f", num(b, "certified_exact_set")) << " |\n";
+      if (!b["margin_below"].is_null()) lower = b["margin_below"].get<double>();
+    }
+  }
+  o << "\nLatency (wall time per decision, one thread, on this machine at the load shown above):\n\n"
+       "| | samples | p50 | p99 | mean |\n| --- | --- | --- | --- | --- |\n";
+  const std::pair<const char*, const char*> lat[] = {
+      {"forward", "network forward pass"},
+      {"raw_decision", "raw decision (threshold + check + rate)"},
+      {"certified_decision_no_rate", "certified decision, no rate"},
+      {"certified_decision", "certified decision with rate"},
+      {"exact_solver", "exact solver (pinning::ExactSolver)"},
+      {"ga_solver", "GA, the labeller (pinning::GaSolver)"}};
+  for (const auto& [key, label] : lat) {
+    const json& l = i["latency"].value(key, json::object());
+    if (std::string(key) == "ga_solver" && l.value("samples", 0LL) == 0) continue;
+    o << "| " << label << " | " << l.value("samples", 0LL) << " | " << f("%.2f us", num(l, "p50_us")) << " | "
+      << f("%.2f us", num(l, "p99_us")) << " | " << f("%.2f us", num(l, "mean_us")) << " |\n";
+  }
+  o << "\nBatch throughput (certified, with rate): " << f("%.0f", num(i, "batch_decisions_per_s"))
+    << " decisions/s. Full report: `" << stem << ".txt`, `" << stem << ".json`.\n\n";
+}
+
+}  // namespace
+
 std::string write_report(const ReportContext& c) {
   const PipelineConfig& cfg = *c.config;
   std::ostringstream o;
@@ -123,11 +172,14 @@ std::string write_report(const ReportContext& c) {
   o << "## Datasets\n\n";
   o << "| | file | topologies | samples | seed | content SHA-256 | generation wall time | samples/s |\n"
        "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
-  for (const char* step : {"dataset", "test_set"}) {
+  for (const char* step : {"dataset", "test_set", "proven_test_set"}) {
     const Stamp* s = find(c, step);
     if (!s) continue;
     const json& i = s->info;
-    o << "| " << (std::string(step) == "dataset" ? "training" : "test (independent seed)") << " | `"
+    const std::string which = step;
+    o << "| "
+      << (which == "dataset" ? "training" : which == "test_set" ? "test (independent seed)" : "test, exact labels")
+      << " | `"
       << (s->outputs.empty() ? "" : s->outputs[0].path) << "` | " << i.value("topologies", 0LL) << " | "
       << i.value("samples", 0LL) << " | " << i.value("seed", 0ULL) << " | `" << i.value("content_hash", "")
       << "` | " << f("%.1f s", s->seconds) << (i.value("resumed", false) ? " (resumed)" : "") << " | "
@@ -136,6 +188,9 @@ std::string write_report(const ReportContext& c) {
   o << "\nTraining dataset config (`" << cfg.dataset_source << "`), canonical:\n\n```json\n"
     << cfg.dataset.to_json().dump() << "\n```\n\nTest set config (`" << cfg.test_set_source
     << "`), canonical:\n\n```json\n" << cfg.test_set.to_json().dump() << "\n```\n\n";
+  if (cfg.proven_test_set)
+    o << "Test set with exact labels (`" << cfg.proven_test_set_source << "`), canonical:\n\n```json\n"
+      << cfg.proven_test_set->to_json().dump() << "\n```\n\n";
 
   // ---- training ----
   if (const Stamp* s = find(c, "train")) {
@@ -181,45 +236,17 @@ std::string write_report(const ReportContext& c) {
       << "). Certified decoding: search budget " << *used.search_budget << ", rate candidates "
       << *used.rate_candidates << ", exchange pairs " << cfg.evaluate.exchange_pairs
       << ", rate swaps " << cfg.evaluate.rate_swaps << ".\n\n";
-    o << "| decoding | exact set | cardinality-optimal | feasible (rate >= rho*) | repaired | rate ratio mean | "
-         "rate ratio min |\n| --- | --- | --- | --- | --- | --- | --- |\n";
-    for (const char* d : {"raw", "certified"}) {
-      const json& m = i[d];
-      o << "| " << d << " | " << f("%.4f", num(m, "exact_set")) << " | " << f("%.4f", num(m, "cardinality_optimal"))
-        << " | " << f("%.4f", num(m, "feasible")) << " | " << f("%.4f", num(m, "repaired")) << " | "
-        << f("%.4f", num(m, "rate_ratio_mean")) << " | " << f("%.4f", num(m, "rate_ratio_min")) << " |\n";
-    }
-    if (const json& lm = i.value("label_margins", json::object()); lm.value("samples", 0LL) > 0) {
-      o << "\nLabel margins: how far each label's lambda_min stands above the best other set of its cardinality, "
-           "relative (median "
-        << f("%.4f", num(lm, "median")) << "; exact ties " << f("%.4f", num(lm, "exact_ties"))
-        << "). A small margin is a near-tie that the network must resolve from the Laplacian alone.\n\n"
-           "| margin | share of samples | raw exact set | certified exact set |\n| --- | --- | --- | --- |\n";
-      double lower = 0;
-      for (const json& b : lm["bins"]) {
-        const std::string range = b["margin_below"].is_null()
-                                      ? ">= " + f("%g", lower)
-                                      : "[" + f("%g", lower) + ", " + f("%g", b["margin_below"].get<double>()) + ")";
-        o << "| " << range << " | " << f("%.3f", num(b, "samples") / std::max(1.0, num(lm, "samples"))) << " | "
-          << f("%.4f", num(b, "raw_exact_set")) << " | " << f("%.4f", num(b, "certified_exact_set")) << " |\n";
-        if (!b["margin_below"].is_null()) lower = b["margin_below"].get<double>();
-      }
-    }
-    o << "\nLatency (wall time per decision, one thread, on this machine at the load shown above):\n\n"
-         "| | samples | p50 | p99 | mean |\n| --- | --- | --- | --- | --- |\n";
-    const std::pair<const char*, const char*> lat[] = {
-        {"forward", "network forward pass"},
-        {"raw_decision", "raw decision (threshold + check + rate)"},
-        {"certified_decision_no_rate", "certified decision, no rate"},
-        {"certified_decision", "certified decision with rate"},
-        {"exact_solver", "exact solver (pinning::ExactSolver)"}};
-    for (const auto& [key, label] : lat) {
-      const json& l = i["latency"][key];
-      o << "| " << label << " | " << l.value("samples", 0LL) << " | " << f("%.2f us", num(l, "p50_us")) << " | "
-        << f("%.2f us", num(l, "p99_us")) << " | " << f("%.2f us", num(l, "mean_us")) << " |\n";
-    }
-    o << "\nBatch throughput (certified, with rate): " << f("%.0f", num(i, "batch_decisions_per_s"))
-      << " decisions/s. Full report: `eval/evaluation.txt`, `eval/evaluation.json`.\n\n";
+    evaluation_tables(o, i, "eval/evaluation");
+  }
+  if (const Stamp* s = find(c, "evaluate_proven")) {
+    const json& i = s->info;
+    const bool all = i.value("reference", std::string()) == "optimum";
+    o << "## Evaluation on the test set with exact labels\n\n";
+    o << "`data/test-proven.h5` (" << i["raw"].value("samples", 0LL) << " samples, " << i.value("labels_proven", 0LL)
+      << " labels proven optimal; generator seed " << cfg.proven_test_set->seed << "), the same decoding: "
+      << (all ? "compared with the true optimum." : "not every label is proven, so compared against the labeller.")
+      << "\n\n";
+    evaluation_tables(o, i, "eval/evaluation-proven");
   }
 
   // ---- simulations ----
@@ -323,25 +350,31 @@ std::string write_report(const ReportContext& c) {
     << " --out data/train.h5\n";
   o << "pdma generate --config " << quote_arg(cfg.test_set_source == "inline" ? "TEST.json" : cfg.test_set_source)
     << " --out data/test.h5\n";
+  if (cfg.proven_test_set)
+    o << "pdma generate --config "
+      << quote_arg(cfg.proven_test_set_source == "inline" ? "PROVEN_TEST.json" : cfg.proven_test_set_source)
+      << " --out data/test-proven.h5\n";
   o << "pdma train --data data/train.h5 --config "
     << quote_arg(cfg.trainer_source == "inline" ? "TRAINER.json" : cfg.trainer_source)
     << " --out model/model.json\n";
-  o << "pdma evaluate --model model/model.json --data data/test.h5";
   // Only the settings that differ from the decoder's defaults for this N (the command's own defaults).
+  std::ostringstream eo;
   const infer::DecideOptions defaults = infer::resolved({}, cfg.dataset.n_agents);
   if (cfg.evaluate.search_budget && cfg.evaluate.search_budget != defaults.search_budget)
-    o << " --search-budget " << *cfg.evaluate.search_budget;
+    eo << " --search-budget " << *cfg.evaluate.search_budget;
   if (cfg.evaluate.rate_candidates && cfg.evaluate.rate_candidates != defaults.rate_candidates)
-    o << " --rate-candidates " << *cfg.evaluate.rate_candidates;
+    eo << " --rate-candidates " << *cfg.evaluate.rate_candidates;
   if (cfg.evaluate.exchange_pairs != defaults.exchange_pairs)
-    o << " --exchange-pairs " << cfg.evaluate.exchange_pairs;
-  if (cfg.evaluate.rate_swaps != defaults.rate_swaps) o << " --rate-swaps " << cfg.evaluate.rate_swaps;
-  if (cfg.evaluate.max_samples) o << " --max-samples " << cfg.evaluate.max_samples;
-  o << " --latency-samples " << cfg.evaluate.latency_samples << " --solver-samples " << cfg.evaluate.solver_samples
-    << " --ga-samples " << cfg.evaluate.ga_samples;
+    eo << " --exchange-pairs " << cfg.evaluate.exchange_pairs;
+  if (cfg.evaluate.rate_swaps != defaults.rate_swaps) eo << " --rate-swaps " << cfg.evaluate.rate_swaps;
+  if (cfg.evaluate.max_samples) eo << " --max-samples " << cfg.evaluate.max_samples;
+  eo << " --latency-samples " << cfg.evaluate.latency_samples << " --solver-samples " << cfg.evaluate.solver_samples
+     << " --ga-samples " << cfg.evaluate.ga_samples;
   if (cfg.evaluate.solver_time_limit != trainer::EvaluateOptions{}.solver_time_limit)
-    o << " --solver-time-limit " << cfg.evaluate.solver_time_limit;
-  o << "\n";
+    eo << " --solver-time-limit " << cfg.evaluate.solver_time_limit;
+  o << "pdma evaluate --model model/model.json --data data/test.h5" << eo.str() << "\n";
+  if (cfg.proven_test_set)
+    o << "pdma evaluate --model model/model.json --data data/test-proven.h5" << eo.str() << "\n";
   for (const auto& spec : cfg.runs) {
     const Stamp* s = find(c, "run:" + spec.name);
     const std::string policy = s ? s->info.value("policy", "") : "";
@@ -353,9 +386,12 @@ std::string write_report(const ReportContext& c) {
     o << "\n";
     if (cfg.figures) o << "pdma plot runs/" << spec.name << ".h5 --out figures\n";
   }
-  o << "```\n\n(DATASET.json, TEST.json, TRAINER.json: the inline configs shown above, when the pipeline config "
-       "gives them inline.) Seeds: training dataset " << cfg.dataset.seed << ", test set " << cfg.test_set.seed
-    << ", trainer " << cfg.trainer.seed << "; scenario seeds are in the scenario files.\n\n";
+  o << "```\n\n(DATASET.json, TEST.json" << (cfg.proven_test_set ? ", PROVEN_TEST.json" : "")
+    << ", TRAINER.json: the inline configs shown above, when the pipeline config gives them inline.) Seeds: "
+       "training dataset "
+    << cfg.dataset.seed << ", test set " << cfg.test_set.seed;
+  if (cfg.proven_test_set) o << ", test set with exact labels " << cfg.proven_test_set->seed;
+  o << ", trainer " << cfg.trainer.seed << "; scenario seeds are in the scenario files.\n\n";
   o << "Pipeline config as written:\n\n```json\n" << c.config_text << (c.config_text.empty() || c.config_text.back() == '\n' ? "" : "\n")
     << "```\n";
   return o.str();

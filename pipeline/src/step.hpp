@@ -24,6 +24,7 @@ struct Interrupted {};
 /// Files the steps hand to each other, relative to OUT.
 inline constexpr const char* kTrainFile = "data/train.h5";
 inline constexpr const char* kTestFile = "data/test.h5";
+inline constexpr const char* kProvenTestFile = "data/test-proven.h5";
 inline constexpr const char* kModelFile = "model/model.json";
 inline constexpr const char* kHistoryFile = "model/model.history.csv";
 
@@ -74,8 +75,11 @@ class Step {
 std::unique_ptr<Step> make_generation_step(std::string name, generator::GeneratorConfig config, std::string rel);
 /// train: pdma::trainer on the dataset, checkpointed; writes the model and its history.
 std::unique_ptr<Step> make_train_step(const PipelineConfig& config);
-/// evaluate: the model on the independent test set (pdma::trainer::evaluate).
-std::unique_ptr<Step> make_evaluate_step(const PipelineConfig& config);
+/// Which test set an evaluate step uses: the test set (step "evaluate", eval/evaluation.*) or the proven one
+/// (step "evaluate_proven", eval/evaluation-proven.*).
+enum class TestSet { independent, proven };
+/// evaluate / evaluate_proven: the model on that test set (pdma::trainer::evaluate).
+std::unique_ptr<Step> make_evaluate_step(const PipelineConfig& config, TestSet which);
 /// run:NAME: one time-domain run (pdma::simulation::simulate); dnn runs use the freshly trained model.
 std::unique_ptr<Step> make_simulation_step(const PipelineConfig& config, const RunSpec& spec);
 /// figures: Fig. 7 and Fig. 6 of every run (gnuplot).

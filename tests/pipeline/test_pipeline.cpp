@@ -102,6 +102,46 @@ TEST(Pipeline, StampsSkipUpToDateStepsAndRerunStaleOnes) {
 }
 
 // Bad configs: exit 2 and one message naming the file and the field.
+TEST(Pipeline, ProvenTestSetIsMadeAndTheModelEvaluatedOnIt) {
+  // An optional second test set with exact labels: the first 4 topologies of the test set (same seed), made by its
+  // own step (the bytes of `pdma generate` on its config) and evaluated by another, against the true optimum.
+  const fs::path dir = scratch("proven");
+  const fs::path out = dir / "out";
+  json cfg_json = tiny_config(false);
+  cfg_json["proven_test_set"] = cfg_json["test_set"];
+  cfg_json["proven_test_set"]["config"]["n_topologies"] = 4;
+  const fs::path cfg = write_config(dir, cfg_json);
+  std::string o;
+  ASSERT_EQ(run(pipeline_args(cfg, out), &o, dir), 0) << o;
+  auto st = statuses(o);
+  ASSERT_EQ(st.size(), 7u) << o;
+  for (const char* s : {"proven_test_set", "evaluate_proven"}) EXPECT_EQ(st[s], "running: no stamp") << s;
+  write(dir / "gen.json", cfg_json["proven_test_set"]["config"].dump());
+  std::string g;
+  ASSERT_EQ(run("generate --quiet --config " + (dir / "gen.json").string() + " --out " + (dir / "gen.h5").string(), &g,
+                dir), 0) << g;
+  EXPECT_EQ(content_hash(out / "data/test-proven.h5"), content_hash(dir / "gen.h5"));
+  const long proven = pdma::dataset::DatasetReader(out / "data/test-proven.h5").n_samples();
+  EXPECT_LT(proven, pdma::dataset::DatasetReader(out / "data/test.h5").n_samples());
+  const json eval = json::parse(slurp(out / "eval/evaluation-proven.json"));
+  EXPECT_EQ(eval.at("raw").at("samples").get<long>(), proven);
+  EXPECT_EQ(eval.at("labels_proven").get<long>(), proven);
+  EXPECT_EQ(eval.at("reference").get<std::string>(), "optimum");
+  EXPECT_EQ(eval.at("certified").at("feasible").get<double>(), 1.0);
+  // The step's metrics are `pdma evaluate`'s on the same files.
+  ASSERT_EQ(run("evaluate --json --latency-samples 0 --model " + (out / "model/model.json").string() + " --data " +
+                    (out / "data/test-proven.h5").string(), &g, dir), 0) << g;
+  const json cli = json::parse(g);
+  for (const char* k : {"cardinality_optimal", "exact_set", "rate_ratio_mean", "feasible"})
+    EXPECT_EQ(eval.at("certified").at(k), cli.at("certified").at(k)) << k;
+  const std::string report = slurp(out / "report.md");
+  EXPECT_NE(report.find("## Evaluation on the test set with exact labels"), std::string::npos) << report;
+  EXPECT_NE(report.find("compared with the true optimum"), std::string::npos);
+  EXPECT_NE(report.find("--data data/test-proven.h5"), std::string::npos);
+  ASSERT_EQ(run(pipeline_args(cfg, out), &o, dir), 0) << o;
+  for (const auto& [step, status] : statuses(o)) EXPECT_EQ(status, "up to date") << step;
+}
+
 TEST(Pipeline, BadConfigsAreRefusedNamingFileAndField) {
   const fs::path dir = scratch("bad");
   struct Case {
@@ -128,6 +168,18 @@ TEST(Pipeline, BadConfigsAreRefusedNamingFileAndField) {
       {"swaps range", [](json& c) { c["evaluate"]["rate_swaps"] = 2000000; }, "field 'evaluate.rate_swaps'"},
       {"solver time", [](json& c) { c["evaluate"]["solver_time_limit"] = -1.0; },
        "field 'evaluate.solver_time_limit': expected seconds >= 0"},
+      {"proven by the GA", [](json& c) {
+         c["proven_test_set"] = c["test_set"];
+         c["proven_test_set"]["config"]["labeler"] = "ga";
+       }, "field 'proven_test_set.config.labeler': expected \"exact\""},
+      {"proven other N", [](json& c) {
+         c["proven_test_set"] = c["test_set"];
+         c["proven_test_set"]["config"]["n_agents"] = 9;
+       }, "field 'proven_test_set.config.n_agents': expected the dataset's N = 10, got 9"},
+      {"proven on training seed", [](json& c) {
+         c["proven_test_set"] = c["test_set"];
+         c["proven_test_set"]["config"]["seed"] = 11;
+       }, "field 'proven_test_set.config.seed': expected a seed different from the dataset's (11)"},
       {"run name", [](json& c) { c["simulation"]["runs"][0]["name"] = "Case 1"; },
        "field 'simulation.runs[0].name': expected 1-64 characters"},
       {"duplicate run", [](json& c) { c["simulation"]["runs"][1]["name"] = "case1"; },

@@ -24,6 +24,13 @@ json scaled_down(const std::string& name, int topologies, int test_topologies, b
     sub["chunk_size"] = 2;
     if (ga) sub["ga"] = {{"population", 12}, {"generations", 6}, {"stall_generations", 3}, {"elites", 1}};
   }
+  if (c.contains("proven_test_set")) {  // one topology, its exact labels under a node budget (some unproven)
+    json& sub = c["proven_test_set"]["config"];
+    if (sub.is_string()) sub = json::parse(slurp(fs::path(kRoot) / sub.get<std::string>()));
+    sub["n_topologies"] = 1;
+    sub["chunk_size"] = 1;
+    sub["exact_node_limit"] = 20000;
+  }
   c["threads"] = 2;
   json& t = c["train"]["config"];
   if (t.is_string()) t = json::parse(slurp(fs::path(kRoot) / t.get<std::string>()));
@@ -37,12 +44,14 @@ json scaled_down(const std::string& name, int topologies, int test_topologies, b
   return c;
 }
 
-void run_chain(const std::string& name, int n, int topologies, int test_topologies, bool ga) {
+/// Runs the scaled-down chain and checks it; returns its output folder.
+fs::path run_chain(const std::string& name, int n, int topologies, int test_topologies, bool ga) {
   const fs::path dir = scratch(name.substr(0, name.find('.')));
   const fs::path out = dir / "out";
   const fs::path cfg = write_config(dir, scaled_down(name, topologies, test_topologies, ga));
   std::string o;
-  ASSERT_EQ(run(pipeline_args(cfg, out), &o, dir), 0) << o;
+  EXPECT_EQ(run(pipeline_args(cfg, out), &o, dir), 0) << o;
+  if (!fs::exists(out / "model/model.json")) return out;
   const auto model = pdma::infer::load_model(out / "model/model.json");
   EXPECT_EQ(model.n_agents(), n);
   const json eval = json::parse(slurp(out / "eval/evaluation.json"));
@@ -77,10 +86,24 @@ void run_chain(const std::string& name, int n, int topologies, int test_topologi
   }
   const std::string report = slurp(out / "report.md");
   EXPECT_NE(report.find("## Evaluation on the independent test set"), std::string::npos);
+  if (fs::exists(out / "data/test-proven.h5")) {  // the chain's test set with exact labels
+    const json pe = json::parse(slurp(out / "eval/evaluation-proven.json"));
+    const long ps = static_cast<long>(pdma::dataset::DatasetReader(out / "data/test-proven.h5").n_samples());
+    EXPECT_EQ(pe.at("raw").at("samples").get<long>(), ps);
+    EXPECT_EQ(pe.at("certified").at("feasible").get<double>(), 1.0);
+    const long proven = pe.at("labels_proven").get<long>();
+    EXPECT_LE(proven, ps);
+    EXPECT_EQ(pe.at("reference").get<std::string>(), proven == ps ? "optimum" : "labeller");
+    EXPECT_NE(report.find("## Evaluation on the test set with exact labels"), std::string::npos);
+  }
+  return out;
 }
 
 }  // namespace
 
 TEST(ScaleChains, N30ExactLabels) { run_chain("pipeline-n30.json", 30, 10, 6, false); }
-TEST(ScaleChains, N50GaLabels) { run_chain("pipeline-n50.json", 50, 6, 4, true); }
+TEST(ScaleChains, N50GaLabels) {
+  // The shipped N = 50 chain also evaluates on the test set with exact labels.
+  EXPECT_TRUE(fs::exists(run_chain("pipeline-n50.json", 50, 6, 4, true) / "data/test-proven.h5"));
+}
 TEST(ScaleChains, N100GaLabels) { run_chain("pipeline-n100.json", 100, 2, 1, true); }

@@ -1,4 +1,5 @@
-// The evaluate step: the fresh model on the independent test set (pdma::trainer::evaluate).
+// The evaluate steps: the fresh model on the independent test set, and on the proven one when the config has it
+// (pdma::trainer::evaluate).
 #include <string>
 
 #include "../step.hpp"
@@ -14,9 +15,9 @@ using nlohmann::json;
 
 class EvaluateStep final : public Step {
  public:
-  explicit EvaluateStep(const PipelineConfig& config) : cfg_(config) {}
+  EvaluateStep(const PipelineConfig& config, TestSet which) : cfg_(config), which_(which) {}
 
-  std::string name() const override { return "evaluate"; }
+  std::string name() const override { return which_ == TestSet::proven ? "evaluate_proven" : "evaluate"; }
   json config() const override {
     const EvaluateSettings& e = cfg_.evaluate;
     return {{"max_samples", e.max_samples},
@@ -30,12 +31,14 @@ class EvaluateStep final : public Step {
             {"rate_swaps", e.rate_swaps}};
   }
   json inputs(const StepContext& ctx) const override {
-    return {{"model", ctx.output_hash("train", kModelFile)}, {"test_set", ctx.dataset_hash("test_set")}};
+    const char* data = which_ == TestSet::proven ? "proven_test_set" : "test_set";
+    return {{"model", ctx.output_hash("train", kModelFile)}, {data, ctx.dataset_hash(data)}};
   }
 
   StepResult run(const StepContext& ctx, bool) const override {
     const infer::Model model = infer::load_model(ctx.out / kModelFile);
-    const trainer::TrainingData data = trainer::load_dataset(ctx.out / kTestFile, cfg_.evaluate.max_samples);
+    const trainer::TrainingData data = trainer::load_dataset(
+        ctx.out / (which_ == TestSet::proven ? kProvenTestFile : kTestFile), cfg_.evaluate.max_samples);
     trainer::EvaluateOptions eo;
     eo.max_samples = cfg_.evaluate.max_samples;
     eo.latency_samples = cfg_.evaluate.latency_samples;
@@ -48,27 +51,32 @@ class EvaluateStep final : public Step {
     eo.certified.rate_swaps = cfg_.evaluate.rate_swaps;
     const trainer::EvaluationReport er = trainer::evaluate(model, data, eo);
     const json j = trainer::to_json(er);
-    write_file_atomic(ctx.out / "eval/evaluation.json", j.dump(2) + "\n");
-    write_file_atomic(ctx.out / "eval/evaluation.txt", trainer::to_text(er));
+    const std::string stem = which_ == TestSet::proven ? "eval/evaluation-proven" : "eval/evaluation";
+    write_file_atomic(ctx.out / (stem + ".json"), j.dump(2) + "\n");
+    write_file_atomic(ctx.out / (stem + ".txt"), trainer::to_text(er));
     StepResult r;
-    r.outputs = {"eval/evaluation.json", "eval/evaluation.txt"};
+    r.outputs = {stem + ".json", stem + ".txt"};
     r.info = j;
     return r;
   }
 
   std::string brief(const StepContext&, const json& i) const override {
-    return "certified feasible " + format_fixed(i.at("certified").at("feasible").get<double>(), 4) +
-           ", raw exact set " + format_fixed(i.at("raw").at("exact_set").get<double>(), 4);
+    std::string b = "certified feasible " + format_fixed(i.at("certified").at("feasible").get<double>(), 4);
+    if (which_ == TestSet::proven)
+      return b + ", cardinality-optimal " + format_fixed(i.at("certified").at("cardinality_optimal").get<double>(), 4) +
+             " against " + i.value("reference", std::string("?"));
+    return b + ", raw exact set " + format_fixed(i.at("raw").at("exact_set").get<double>(), 4);
   }
 
  private:
   const PipelineConfig& cfg_;
+  TestSet which_;
 };
 
 }  // namespace
 
-std::unique_ptr<Step> make_evaluate_step(const PipelineConfig& config) {
-  return std::make_unique<EvaluateStep>(config);
+std::unique_ptr<Step> make_evaluate_step(const PipelineConfig& config, TestSet which) {
+  return std::make_unique<EvaluateStep>(config, which);
 }
 
 }  // namespace pdma::pipeline::detail

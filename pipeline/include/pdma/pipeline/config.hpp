@@ -51,6 +51,11 @@ struct PipelineConfig {
   std::string dataset_source;               ///< the file it came from, or "inline"
   generator::GeneratorConfig test_set;      ///< the independent test set: same N, model and gains, another seed
   std::string test_set_source;
+  /// Optional: a second test set labelled by the exact solver (same N and gains, a seed other than the dataset's),
+  /// on which the model is evaluated as well: against the true optimum where its labels are proven. For sizes
+  /// whose dataset the GA labels (e.g. the first topologies of the test set, relabelled exactly).
+  std::optional<generator::GeneratorConfig> proven_test_set;
+  std::string proven_test_set_source;
   trainer::TrainerConfig trainer;
   std::string trainer_source;
   EvaluateSettings evaluate;
