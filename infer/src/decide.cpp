@@ -30,6 +30,7 @@ pinning::PinningResult as_pinning_result(const Decision& d, const pinning::RateP
   r.elapsed_s = d.elapsed_s;
   return r;
 }
+
 DecideOptions resolved(DecideOptions options, int n_agents) {
   // The rank-window searches by default up to kNeighbourhoodSearchAgents agents (the header says why).
   const bool small = n_agents <= kNeighbourhoodSearchAgents;

@@ -209,6 +209,12 @@ void PipelineConfig::validate() const {
   if (!runs.empty() && case_file.empty()) fail("simulation.case", "missing key");
 }
 
+namespace {
+
+nlohmann::json optional_json(const std::optional<int>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+
+}  // namespace
+
 nlohmann::json PipelineConfig::to_json() const {
   nlohmann::json runs_json = nlohmann::json::array();
   for (const auto& r : runs)
@@ -229,9 +235,8 @@ nlohmann::json PipelineConfig::to_json() const {
             {"solver_samples", evaluate.solver_samples},
             {"ga_samples", evaluate.ga_samples},
             {"solver_time_limit", evaluate.solver_time_limit},
-            {"search_budget", evaluate.search_budget ? nlohmann::json(*evaluate.search_budget) : nlohmann::json(nullptr)},
-            {"rate_candidates",
-             evaluate.rate_candidates ? nlohmann::json(*evaluate.rate_candidates) : nlohmann::json(nullptr)},
+            {"search_budget", optional_json(evaluate.search_budget)},
+            {"rate_candidates", optional_json(evaluate.rate_candidates)},
             {"exchange_pairs", evaluate.exchange_pairs},
             {"rate_swaps", evaluate.rate_swaps}}},
           {"simulation",

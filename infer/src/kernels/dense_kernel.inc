@@ -83,7 +83,7 @@ inline int gather(const float* __restrict x, int in, int block, float* __restric
   // 16 at a time: the non-zero values and their offsets compressed in a register (x != 0 as in C++: NaN counts),
   // then stored whole: nnz <= k, so the 16 floats stay inside the `in` of each array, and the entries past the
   // new nnz are overwritten by the next store or never read. (A compress-store to memory does the same in one
-  // instruction but is microcoded on some CPUs: ~1.4x slower forward passes on AMD Zen 4.)
+  // instruction but is microcoded on some CPUs: forward passes 1.7-2.2x slower on AMD Zen 4.)
   const __m512 zero = _mm512_setzero_ps();
   const __m512 step = _mm512_set1_ps(static_cast<float>(16 * block));
   __m512 offset = _mm512_mul_ps(_mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
