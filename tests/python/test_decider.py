@@ -222,7 +222,7 @@ def test_cli_decide_model_decoder_options(cli, src, tmp_path):
     # them, as the defaults (past 16 agents: no rank-window searches).
     m30_path = src / "models" / "n30-ws-k4.json"
     m30 = pdma.Model.load(str(m30_path))
-    settings = [({}, {}),
+    settings = [({}, []),
                 ({"search_budget": 128, "rate_candidates": 12},
                  ["--search-budget", 128, "--rate-candidates", 12]),
                 ({"rate_swaps": 0}, ["--rate-swaps", 0]),
