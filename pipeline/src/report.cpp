@@ -128,7 +128,8 @@ void evaluation_tables(std::ostream& o, const json& i, const std::string& stem) 
       {"ga_solver", "GA, the labeller (pinning::GaSolver)"}};
   for (const auto& [key, label] : lat) {
     const json& l = i["latency"].value(key, json::object());
-    if (std::string(key) == "ga_solver" && l.value("samples", 0LL) == 0) continue;
+    const bool solver = std::string(key) == "exact_solver" || std::string(key) == "ga_solver";
+    if (solver && l.value("samples", 0LL) == 0) continue;  // not timed on this test set
     o << "| " << label << " | " << l.value("samples", 0LL) << " | " << f("%.2f us", num(l, "p50_us")) << " | "
       << f("%.2f us", num(l, "p99_us")) << " | " << f("%.2f us", num(l, "mean_us")) << " |\n";
   }
