@@ -175,34 +175,28 @@ void PipelineConfig::validate() const {
     throw InputError(io::field_error(src, field, what));
   };
   const auto& d = dataset;
-  const auto& t = test_set;
-  if (t.n_agents != d.n_agents)
-    fail("test_set.config.n_agents", "expected the dataset's N = " + std::to_string(d.n_agents) + ", got " +
+  // A test set answers the dataset's problem (33)-(34) for the same N, on graphs independent of the training data.
+  auto check_test_set = [&](const std::string& key, const generator::GeneratorConfig& t) {
+    if (t.n_agents != d.n_agents)
+      fail(key + ".config.n_agents", "expected the dataset's N = " + std::to_string(d.n_agents) + ", got " +
                                          std::to_string(t.n_agents));
-  if (t.rate.control_gain != d.rate.control_gain || t.rate.pinning_gain != d.rate.pinning_gain ||
-      t.rate.rho_star != d.rate.rho_star)
-    fail("test_set.config", "expected the dataset's gains (control_gain, pinning_gain, rho_star): the labels must "
+    if (t.rate.control_gain != d.rate.control_gain || t.rate.pinning_gain != d.rate.pinning_gain ||
+        t.rate.rho_star != d.rate.rho_star)
+      fail(key + ".config", "expected the dataset's gains (control_gain, pinning_gain, rho_star): the labels must "
                             "answer the same problem (33)-(34)");
-  if (t.seed == d.seed)
-    fail("test_set.config.seed", "expected a seed different from the dataset's (" + std::to_string(d.seed) +
+    if (t.seed == d.seed)
+      fail(key + ".config.seed", "expected a seed different from the dataset's (" + std::to_string(d.seed) +
                                      "): the test set must be independent of the training data");
+  };
+  check_test_set("test_set", test_set);
   if (proven_test_set) {
     const auto& p = *proven_test_set;
-    if (p.n_agents != d.n_agents)
-      fail("proven_test_set.config.n_agents", "expected the dataset's N = " + std::to_string(d.n_agents) +
-                                                  ", got " + std::to_string(p.n_agents));
-    if (p.rate.control_gain != d.rate.control_gain || p.rate.pinning_gain != d.rate.pinning_gain ||
-        p.rate.rho_star != d.rate.rho_star)
-      fail("proven_test_set.config", "expected the dataset's gains (control_gain, pinning_gain, rho_star): the "
-                                     "labels must answer the same problem (33)-(34)");
     if (p.label_solver() != pinning::SolverKind::exact)
       fail("proven_test_set.config.labeler",
            "expected \"exact\" (the optimum the model is compared with), got \"" +
                std::string(generator::to_string(p.labeler)) + "\" (labels by " +
                std::string(pinning::to_string(p.label_solver())) + ")");
-    if (p.seed == d.seed)
-      fail("proven_test_set.config.seed", "expected a seed different from the dataset's (" + std::to_string(d.seed) +
-                                              "): the test set must be independent of the training data");
+    check_test_set("proven_test_set", p);
   }
   if (threads < 0) fail("threads", "expected >= 0");
   if (until < 0) fail("simulation.until", "expected >= 0");

@@ -227,10 +227,7 @@ std::string write_report(const ReportContext& c) {
   // ---- evaluation ----
   if (const Stamp* s = find(c, "evaluate")) {
     const json& i = s->info;
-    infer::DecideOptions asked;
-    asked.search_budget = cfg.evaluate.search_budget;
-    asked.rate_candidates = cfg.evaluate.rate_candidates;
-    const infer::DecideOptions used = infer::resolved(asked, cfg.dataset.n_agents);
+    const infer::DecideOptions used = infer::resolved(cfg.evaluate.decoder(), cfg.dataset.n_agents);
     o << "## Evaluation on the independent test set\n\n";
     o << "`pdma::trainer::evaluate` on `data/test.h5` (" << i["raw"].value("samples", 0LL)
       << " samples, generator seed " << cfg.test_set.seed << "; the model was trained on seed " << cfg.dataset.seed

@@ -45,10 +45,7 @@ class EvaluateStep final : public Step {
     eo.solver_samples = cfg_.evaluate.solver_samples;
     eo.ga_samples = cfg_.evaluate.ga_samples;
     eo.solver_time_limit = cfg_.evaluate.solver_time_limit;
-    eo.certified.search_budget = cfg_.evaluate.search_budget;
-    eo.certified.rate_candidates = cfg_.evaluate.rate_candidates;
-    eo.certified.exchange_pairs = cfg_.evaluate.exchange_pairs;
-    eo.certified.rate_swaps = cfg_.evaluate.rate_swaps;
+    eo.certified = cfg_.evaluate.decoder();
     const trainer::EvaluationReport er = trainer::evaluate(model, data, eo);
     const json j = trainer::to_json(er);
     const std::string stem = which_ == TestSet::proven ? "eval/evaluation-proven" : "eval/evaluation";

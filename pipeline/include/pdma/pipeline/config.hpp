@@ -41,6 +41,16 @@ struct EvaluateSettings {
   int exchange_pairs = infer::DecideOptions{}.exchange_pairs;
   /// Certified decoding past 16 agents: rate swaps (0 = off); the inference library's default.
   int rate_swaps = infer::DecideOptions{}.rate_swaps;
+
+  /// The certified decoder's settings these ask for (unset ones left to infer::resolved).
+  infer::DecideOptions decoder() const {
+    infer::DecideOptions o;
+    o.search_budget = search_budget;
+    o.rate_candidates = rate_candidates;
+    o.exchange_pairs = exchange_pairs;
+    o.rate_swaps = rate_swaps;
+    return o;
+  }
 };
 
 /// The whole pipeline. Everything that determines an output is here (threads only change the speed).
