@@ -1027,8 +1027,11 @@ void Decider::Impl::finish(Decision& out) {
   }
   double lam = lambda_;
   if (have_lambda_ && !lambda_certified_ && !certify_lambda(out.mask.data())) have_lambda_ = false;
+  // A set that misses rho* (raw decoding): L + C Psi is positive semidefinite (lambda_min = 0 when a component has
+  // no pin), so the inverse iteration starts below 0, at -1e-3 max(1, C) (positive definite).
   if (!have_lambda_)
-    lam = out.feasible ? lambda_min_from(out.mask.data(), shift_, true) : lambda_min(out.mask.data());
+    lam = lambda_min_from(out.mask.data(),
+                          out.feasible ? shift_ : -1e-3 * std::max(1.0, model_->decision().pinning_gain), true);
   out.rate = model_->decision().control_gain * lam;
 }
 

@@ -367,6 +367,25 @@ TEST(RawDecoding, IsTheThresholdedSet) {
   }
 }
 
+TEST(RawDecoding, RateIsTheEigenSolversOnFeasibleAndInfeasibleSets) {
+  // The rate of a thresholded set, feasible or not (lambda_min = 0 when a component has no pin), against the
+  // symmetric eigen-solver of the pinning library; N = 30 takes the size-specialised kernels.
+  for (const int n : {10, 30}) {
+    const Model model = test::random_model(n, {16}, 8 + n);
+    DecideOptions o;
+    o.decoding = Decoding::raw;
+    Decider dec(model, o);
+    int infeasible = 0;
+    for (const auto& g : graph_zoo(n, 200, 5)) {
+      const Decision& d = dec.decide(g);
+      const double lam = pinning::lambda_min(g, d.pinning, model.decision().pinning_gain);
+      EXPECT_NEAR(d.rate, model.decision().control_gain * lam, 1e-9 * model.decision().control_gain) << "N = " << n;
+      infeasible += !d.feasible;
+    }
+    EXPECT_GT(infeasible, 10) << "N = " << n;
+  }
+}
+
 TEST(Decider, ScoresAreTheForwardPassOfTheVectorisedLaplacian) {
   const Model model = test::random_model(10, {16}, 8);
   Decider dec(model);
