@@ -23,6 +23,7 @@ struct Registration {
 /// given keep infer::DecideOptions' defaults (for the rank windows: by the model's N).
 struct DecoderArgs {
   int search_budget = -1, rate_candidates = -1, exchange_pairs = -1, rate_swaps = -1;  // -1: not given
+  double swap_min_gain = -1.0;                                                          // -1: not given
 
   void add_to(CLI::App* sub) {
     const infer::DecideOptions d;
@@ -42,15 +43,21 @@ struct DecoderArgs {
                     "Certified decoding past 16 agents: swaps raising lambda_min after the rate search (0 = off; "
                     "default " + std::to_string(d.rate_swaps) + ")")
         ->check(CLI::Range(0, 1000000));
+    sub->add_option("--swap-min-gain", swap_min_gain,
+                    "Certified decoding past 16 agents: the swaps end after one that raised lambda_min by less than "
+                    "this fraction (0 = no such stop; default " + std::to_string(d.swap_min_gain) + ")")
+        ->check(CLI::Range(0.0, 0.999999));
   }
   bool given() const noexcept {
-    return search_budget >= 0 || rate_candidates >= 0 || exchange_pairs >= 0 || rate_swaps >= 0;
+    return search_budget >= 0 || rate_candidates >= 0 || exchange_pairs >= 0 || rate_swaps >= 0 ||
+           swap_min_gain >= 0.0;
   }
   void apply(infer::DecideOptions& o) const {
     if (search_budget >= 0) o.search_budget = search_budget;
     if (rate_candidates >= 0) o.rate_candidates = rate_candidates;
     if (exchange_pairs >= 0) o.exchange_pairs = exchange_pairs;
     if (rate_swaps >= 0) o.rate_swaps = rate_swaps;
+    if (swap_min_gain >= 0.0) o.swap_min_gain = swap_min_gain;
   }
 };
 

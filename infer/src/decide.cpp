@@ -317,6 +317,9 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
                                 std::to_string(*options_.rate_candidates));
   if (options_.rate_swaps < 0)
     throw std::invalid_argument("DecideOptions.rate_swaps: expected >= 0, got " + std::to_string(options_.rate_swaps));
+  if (!(options_.swap_min_gain >= 0.0 && options_.swap_min_gain < 1.0))
+    throw std::invalid_argument("DecideOptions.swap_min_gain: expected a value in [0, 1), got " +
+                                std::to_string(options_.swap_min_gain));
   if (options_.exchange_pairs < 0)
     throw std::invalid_argument("DecideOptions.exchange_pairs: expected >= 0, got " +
                                 std::to_string(options_.exchange_pairs));
@@ -868,7 +871,7 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
 /// simple; for a pinned a with Z_aa > 0, H = G_{U+a} has exactly one as well, and S - a + x passes at s (lambda_min
 /// > s) iff (H^{-1})_xx = (A^{-1})_xx + w_x^2 / Z_aa < 0: every swap of the set at once. The swap with the most
 /// negative (H^{-1})_xx is made and lambda_ recomputed (inverse iteration from s), at most options_.rate_swaps
-/// times. True when S changed.
+/// times, and not after a swap that gained less than options_.swap_min_gain (relative). True when S changed.
 bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
   const int n = n_;
   const double c = model_->decision().pinning_gain;
@@ -897,9 +900,11 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
     trial_[u[px]] = 1;
     const double lam = lambda_min_from(trial_.data(), s, false);
     if (!(lam > lambda_)) break;  // rounding: the verdict did not hold
+    const bool small = lam < lambda_ * (1.0 + options_.swap_min_gain);
     lambda_ = lam;
     for (int i = 0; i < n; ++i) mask[i] = trial_[i];
     changed = true;
+    if (small) break;
   }
   return changed;
 }

@@ -122,6 +122,9 @@ PipelineConfig parse_pipeline_config(const nlohmann::json& j, const std::string&
       e.fail("exchange_pairs", "expected 0..1000000");
     c.evaluate.rate_swaps = e.get_or<int>("rate_swaps", c.evaluate.rate_swaps);
     if (c.evaluate.rate_swaps < 0 || c.evaluate.rate_swaps > 1000000) e.fail("rate_swaps", "expected 0..1000000");
+    c.evaluate.swap_min_gain = e.get_or<double>("swap_min_gain", c.evaluate.swap_min_gain);
+    if (!(c.evaluate.swap_min_gain >= 0.0 && c.evaluate.swap_min_gain < 1.0))
+      e.fail("swap_min_gain", "expected a value in [0, 1)");
     e.finish();
   }
 
@@ -232,7 +235,8 @@ nlohmann::json PipelineConfig::to_json() const {
             {"search_budget", optional_json(evaluate.search_budget)},
             {"rate_candidates", optional_json(evaluate.rate_candidates)},
             {"exchange_pairs", evaluate.exchange_pairs},
-            {"rate_swaps", evaluate.rate_swaps}}},
+            {"rate_swaps", evaluate.rate_swaps},
+            {"swap_min_gain", evaluate.swap_min_gain}}},
           {"simulation",
            {{"case", case_file.string()}, {"until", until}, {"figures", figures}, {"runs", runs_json}}}};
   if (proven_test_set)  // only when given: the canonical form of the configs without it is unchanged

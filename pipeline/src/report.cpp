@@ -233,7 +233,8 @@ std::string write_report(const ReportContext& c) {
       << " samples, generator seed " << cfg.test_set.seed << "; the model was trained on seed " << cfg.dataset.seed
       << "). Certified decoding: search budget " << *used.search_budget << ", rate candidates "
       << *used.rate_candidates << ", exchange pairs " << cfg.evaluate.exchange_pairs
-      << ", rate swaps " << cfg.evaluate.rate_swaps << ".\n\n";
+      << ", rate swaps " << cfg.evaluate.rate_swaps << " (stop at a gain below " << cfg.evaluate.swap_min_gain
+      << ").\n\n";
     evaluation_tables(o, i, "eval/evaluation");
   }
   if (const Stamp* s = find(c, "evaluate_proven")) {
@@ -365,6 +366,7 @@ std::string write_report(const ReportContext& c) {
   if (cfg.evaluate.exchange_pairs != defaults.exchange_pairs)
     eo << " --exchange-pairs " << cfg.evaluate.exchange_pairs;
   if (cfg.evaluate.rate_swaps != defaults.rate_swaps) eo << " --rate-swaps " << cfg.evaluate.rate_swaps;
+  if (cfg.evaluate.swap_min_gain != defaults.swap_min_gain) eo << " --swap-min-gain " << cfg.evaluate.swap_min_gain;
   if (cfg.evaluate.max_samples) eo << " --max-samples " << cfg.evaluate.max_samples;
   eo << " --latency-samples " << cfg.evaluate.latency_samples << " --solver-samples " << cfg.evaluate.solver_samples
      << " --ga-samples " << cfg.evaluate.ga_samples;

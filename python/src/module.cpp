@@ -338,7 +338,7 @@ PYBIND11_MODULE(_pdma, m) {
       .def(py::init([](const PyModel& pm, const std::string& decoding, std::optional<float> threshold,
                        std::optional<int> search_budget, std::optional<int> rate_candidates, int exchange_pairs,
                        int rate_swaps,
-                       std::size_t max_batch) {
+                       std::size_t max_batch, double swap_min_gain) {
              auto d = std::make_unique<PyDecider>();
              d->model = pm.model;
              d->model_path = pm.path;
@@ -353,17 +353,21 @@ PYBIND11_MODULE(_pdma, m) {
              if (rate_candidates && *rate_candidates < 0) throw InputError("rate_candidates: expected >= 0 or None");
              if (exchange_pairs < 0) throw InputError("exchange_pairs: expected >= 0");
              if (rate_swaps < 0) throw InputError("rate_swaps: expected >= 0");
+             if (!(swap_min_gain >= 0.0 && swap_min_gain < 1.0))
+               throw InputError("swap_min_gain: expected a value in [0, 1)");
              if (max_batch < 1) throw InputError("max_batch: expected >= 1");
              d->options.search_budget = search_budget;
              d->options.rate_candidates = rate_candidates;
              d->options.exchange_pairs = exchange_pairs;
              d->options.rate_swaps = rate_swaps;
+             d->options.swap_min_gain = swap_min_gain;
              d->decider = std::make_unique<pdma::infer::Decider>(*d->model, d->options, max_batch);
              return d;
            }), py::arg("model"), py::arg("decoding") = "certified", py::arg("threshold") = py::none(),
            py::arg("search_budget") = py::none(), py::arg("rate_candidates") = py::none(),
            py::arg("exchange_pairs") = pdma::infer::DecideOptions{}.exchange_pairs,
            py::arg("rate_swaps") = pdma::infer::DecideOptions{}.rate_swaps, py::arg("max_batch") = 256,
+           py::arg("swap_min_gain") = pdma::infer::DecideOptions{}.swap_min_gain,
            "A decoder for `model` (certified, raw or guided_exact decoding; the defaults of `pdma decide --model`; "
            "search_budget / rate_candidates None: 128 / 12 up to 16 agents, 0 beyond).")
       .def("decide", [](PyDecider& d, const Graph& g) {

@@ -231,6 +231,7 @@ TEST(CertifiedDecoding, SwapSearchEndsAtALocalMaximumOfTheRate) {
     plain.exchange_pairs = swaps.exchange_pairs = 0;
     plain.rate_swaps = 0;
     swaps.rate_swaps = 1 << 20;
+    swaps.swap_min_gain = 0.0;
     Decider a(model, plain), b(model, swaps);
     for (const auto& g : graph_zoo(n, 80, 700 + n)) {
       const Decision& da = a.decide(g);
@@ -257,6 +258,39 @@ TEST(CertifiedDecoding, SwapSearchEndsAtALocalMaximumOfTheRate) {
   }
   EXPECT_GT(raised, 20u);
   EXPECT_GT(checked, 40u);
+}
+
+TEST(CertifiedDecoding, SwapSearchStopsAfterASwapBelowTheMinimumGain) {
+  // A swap keeps the cardinality k, and every k-set has lambda_min <= C k / N (the all-ones Rayleigh quotient), while
+  // the swaps start from a feasible set (lambda_min >= mu*): where C k / N < 2 mu*, every swap gains less than 100%,
+  // so with swap_min_gain just below 1 the search stops after its first swap, and decides as rate_swaps = 1 does.
+  std::size_t checked = 0, swapped = 0;
+  for (const int n : {20, 30}) {
+    const Model model = test::random_model(n, {24}, 90 + n);
+    const pinning::RateParams params = model.decision();
+    DecideOptions one, stop, none;
+    for (DecideOptions* o : {&one, &stop, &none}) {
+      o->search_budget = o->rate_candidates = 0;
+      o->swap_min_gain = 0.0;
+    }
+    one.rate_swaps = 1;
+    none.rate_swaps = 0;
+    stop.rate_swaps = 1 << 20;
+    stop.swap_min_gain = 0.999999;
+    Decider a(model, one), b(model, stop), c(model, none);
+    for (const auto& g : graph_zoo(n, 80, 900 + n)) {
+      const Decision& dc = c.decide(g);
+      if (!(params.pinning_gain * static_cast<double>(dc.pinning.size()) / n < 2.0 * params.mu_star())) continue;
+      const Decision& da = a.decide(g);
+      const Decision& db = b.decide(g);
+      EXPECT_EQ(da.pinning, db.pinning) << pinning::graph_to_json(g);
+      EXPECT_EQ(da.rate, db.rate);
+      swapped += da.pinning != dc.pinning;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100u);
+  EXPECT_GT(swapped, 20u);
 }
 
 TEST(CertifiedDecoding, ExhaustiveBudgetsReachTheExactOptimum) {
@@ -545,4 +579,9 @@ TEST(Decider, BadOptionsThrow) {
   o = {};
   o.rate_candidates = -2;
   EXPECT_THROW(Decider(model, o), std::invalid_argument);
+  for (const double gain : {-0.1, 1.0, std::nan("")}) {
+    o = {};
+    o.swap_min_gain = gain;
+    EXPECT_THROW(Decider(model, o), std::invalid_argument) << gain;
+  }
 }

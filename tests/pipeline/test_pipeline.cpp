@@ -166,6 +166,8 @@ TEST(Pipeline, BadConfigsAreRefusedNamingFileAndField) {
       {"evaluate range", [](json& c) { c["evaluate"]["search_budget"] = -1; }, "field 'evaluate.search_budget'"},
       {"exchange range", [](json& c) { c["evaluate"]["exchange_pairs"] = -2; }, "field 'evaluate.exchange_pairs'"},
       {"swaps range", [](json& c) { c["evaluate"]["rate_swaps"] = 2000000; }, "field 'evaluate.rate_swaps'"},
+      {"swap gain range", [](json& c) { c["evaluate"]["swap_min_gain"] = 1.5; },
+       "field 'evaluate.swap_min_gain': expected a value in [0, 1)"},
       {"solver time", [](json& c) { c["evaluate"]["solver_time_limit"] = -1.0; },
        "field 'evaluate.solver_time_limit': expected seconds >= 0"},
       {"proven by the GA", [](json& c) {

@@ -180,6 +180,7 @@ def test_decide_wrong_n(model):
     ({"rate_candidates": -3}, "rate_candidates: expected >= 0 or None"),
     ({"exchange_pairs": -1}, "exchange_pairs: expected >= 0"),
     ({"rate_swaps": -1}, "rate_swaps: expected >= 0"),
+    ({"swap_min_gain": 1.0}, "swap_min_gain: expected a value in [0, 1)"),
     ({"max_batch": 0}, "max_batch: expected >= 1"),
 ])
 def test_decider_option_errors(model, kwargs, msg):
@@ -226,6 +227,7 @@ def test_cli_decide_model_decoder_options(cli, src, tmp_path):
                 ({"search_budget": 128, "rate_candidates": 12},
                  ["--search-budget", 128, "--rate-candidates", 12]),
                 ({"rate_swaps": 0}, ["--rate-swaps", 0]),
+                ({"swap_min_gain": 0.0}, ["--swap-min-gain", 0.0]),
                 ({"exchange_pairs": 0, "rate_swaps": 0}, ["--exchange-pairs", 0, "--rate-swaps", 0])]
     distinct = 0
     for i, g in enumerate(sample_graphs(1, n=30, seed0=310)[:3]):

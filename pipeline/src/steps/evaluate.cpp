@@ -28,7 +28,8 @@ class EvaluateStep final : public Step {
             {"search_budget", e.search_budget ? json(*e.search_budget) : json(nullptr)},
             {"rate_candidates", e.rate_candidates ? json(*e.rate_candidates) : json(nullptr)},
             {"exchange_pairs", e.exchange_pairs},
-            {"rate_swaps", e.rate_swaps}};
+            {"rate_swaps", e.rate_swaps},
+            {"swap_min_gain", e.swap_min_gain}};
   }
   json inputs(const StepContext& ctx) const override {
     const char* data = which_ == TestSet::proven ? "proven_test_set" : "test_set";

@@ -41,6 +41,8 @@ struct EvaluateSettings {
   int exchange_pairs = infer::DecideOptions{}.exchange_pairs;
   /// Certified decoding past 16 agents: rate swaps (0 = off); the inference library's default.
   int rate_swaps = infer::DecideOptions{}.rate_swaps;
+  /// Certified decoding past 16 agents: the swaps' stop at a small gain (relative); the inference library's default.
+  double swap_min_gain = infer::DecideOptions{}.swap_min_gain;
 
   /// The certified decoder's settings these ask for (unset ones left to infer::resolved).
   infer::DecideOptions decoder() const {
@@ -49,6 +51,7 @@ struct EvaluateSettings {
     o.rate_candidates = rate_candidates;
     o.exchange_pairs = exchange_pairs;
     o.rate_swaps = rate_swaps;
+    o.swap_min_gain = swap_min_gain;
     return o;
   }
 };
