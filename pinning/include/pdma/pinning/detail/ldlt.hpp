@@ -34,15 +34,28 @@ inline double feasibility_shift(const RateParams& p) noexcept { return p.mu_star
 template <int NN = 0>
 inline bool ldl_positive_definite(double* a, int n_runtime) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
+  // NN > 0: column i is first copied to a contiguous buffer, so the row updates read it contiguously (vectorisable;
+  // the same operations on the same values, hence the same bits).
+  [[maybe_unused]] double col[NN > 0 ? NN : 1];
   for (int i = 0; i < n; ++i) {
     const double d = a[i * n + i];
     if (!(d > 0.0)) return false;
     const double inv = 1.0 / d;
-    for (int j = i + 1; j < n; ++j) {
-      double* rj = a + j * n;
-      const double f = rj[i] * inv;
-      if (f == 0.0) continue;
-      for (int l = i + 1; l <= j; ++l) rj[l] -= f * a[l * n + i];
+    if constexpr (NN > 0) {
+      for (int l = i + 1; l < n; ++l) col[l] = a[l * n + i];
+      for (int j = i + 1; j < n; ++j) {
+        double* rj = a + j * n;
+        const double f = col[j] * inv;
+        if (f == 0.0) continue;
+        for (int l = i + 1; l <= j; ++l) rj[l] -= f * col[l];
+      }
+    } else {
+      for (int j = i + 1; j < n; ++j) {
+        double* rj = a + j * n;
+        const double f = rj[i] * inv;
+        if (f == 0.0) continue;
+        for (int l = i + 1; l <= j; ++l) rj[l] -= f * a[l * n + i];
+      }
     }
   }
   return true;
@@ -69,6 +82,8 @@ inline int ldlt_factor(const double* a, int n_runtime, double shift, double* f) 
     f[i * n + i] = a[i * n + i] - shift;
   }
   int negative = 0;
+  // NN > 0: column i copied to a contiguous buffer first (as in ldl_positive_definite).
+  [[maybe_unused]] double col[NN > 0 ? NN : 1];
   for (int i = 0; i < n; ++i) {
     const double d = f[i * n + i];
     if constexpr (rule == Pivots::positive) {
@@ -78,10 +93,20 @@ inline int ldlt_factor(const double* a, int n_runtime, double shift, double* f) 
       negative += d < 0.0;
     }
     const double inv = 1.0 / d;
-    for (int j = i + 1; j < n; ++j) {
-      const double m = divide == Divide::exact ? f[j * n + i] / d : f[j * n + i] * inv;
-      if (m == 0.0) continue;
-      for (int l = i + 1; l <= j; ++l) f[j * n + l] -= m * f[l * n + i];
+    if constexpr (NN > 0) {
+      for (int l = i + 1; l < n; ++l) col[l] = f[l * n + i];
+      for (int j = i + 1; j < n; ++j) {
+        const double m = divide == Divide::exact ? col[j] / d : col[j] * inv;
+        if (m == 0.0) continue;
+        double* rj = f + j * n;
+        for (int l = i + 1; l <= j; ++l) rj[l] -= m * col[l];
+      }
+    } else {
+      for (int j = i + 1; j < n; ++j) {
+        const double m = divide == Divide::exact ? f[j * n + i] / d : f[j * n + i] * inv;
+        if (m == 0.0) continue;
+        for (int l = i + 1; l <= j; ++l) f[j * n + l] -= m * f[l * n + i];
+      }
     }
     for (int j = i + 1; j < n; ++j) {
       if constexpr (divide == Divide::exact) {
@@ -218,12 +243,14 @@ inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b)
     const double ip = 1.0 / p;
     bk[k] = 1.0;
     for (int l = 0; l < n; ++l) bk[l] *= ip;
+    // Row i: bi -= m bk with bi[k] then set to 0 - m bk[k] = -(m bk[k]), the value of clearing it first. Written after
+    // the row's update, not before: a store just ahead of the row's (vector) loads would stall their forwarding.
     for (int i = 0; i < n; ++i) {
       double* bi = b + i * n;
       const double m = bi[k];
       if (i == k || m == 0.0) continue;
-      bi[k] = 0.0;
       for (int l = 0; l < n; ++l) bi[l] -= m * bk[l];
+      bi[k] = -(m * bk[k]);
     }
   }
   return true;
