@@ -191,6 +191,30 @@ TEST(Evaluate, SolverTimeLimitEndsTheSolverTimingEarly) {
   EXPECT_THROW(evaluate(trained.model.value(), data, eo), std::invalid_argument);
 }
 
+TEST(Evaluate, ReportsTheDecoderSettingsInUse) {
+  // The unset rank-window settings resolved for N = 8 (<= 16 agents: 128 / 12), the given ones as given, the model's
+  // threshold when none is given; in the JSON and the text.
+  const TrainingData data = exact_labelled(8, 20, 5);
+  TrainerConfig c = small_config();
+  c.epochs = 1;
+  const TrainResult trained = train(data, c);
+  EvaluateOptions eo;
+  eo.latency_samples = 0;
+  eo.solver_samples = 0;
+  eo.label_margins = false;
+  eo.certified.rate_swaps = 2;
+  eo.certified.swap_min_gain = 0.25;
+  const EvaluationReport r = evaluate(trained.model.value(), data, eo);
+  const nlohmann::json j = to_json(r)["decoder"];
+  EXPECT_EQ(j["search_budget"], 128);
+  EXPECT_EQ(j["rate_candidates"], 12);
+  EXPECT_EQ(j["exchange_pairs"], infer::DecideOptions{}.exchange_pairs);
+  EXPECT_EQ(j["rate_swaps"], 2);
+  EXPECT_EQ(j["swap_min_gain"], 0.25);
+  EXPECT_EQ(j["threshold"], static_cast<double>(trained.model->threshold()));
+  EXPECT_NE(to_text(r).find("search budget 128, rate candidates 12"), std::string::npos) << to_text(r);
+}
+
 TEST(Evaluate, LabelMarginsAgreeWithABruteForceAndFindSymmetricTies) {
   TrainingData data = exact_labelled(7, 6, 9);
   const std::size_t random_samples = data.size();

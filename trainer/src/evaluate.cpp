@@ -244,6 +244,8 @@ EvaluationReport evaluate(const infer::Model& model, const TrainingData& data_in
   cert_opt.decoding = infer::Decoding::certified;
   cert_opt.compute_rate = true;
   infer::Decider raw(model, raw_opt), cert(model, cert_opt);
+  rep.decoder = cert.options();
+  if (rep.decoder.threshold < 0.0f) rep.decoder.threshold = model.threshold();
   Accumulator acc_raw, acc_cert;
   const bool margins = options.label_margins && n <= 12;
   MarginAccumulator acc_margin(n, model.decision());
@@ -368,6 +370,13 @@ nlohmann::json to_json(const EvaluationReport& r) {
           {"n_agents", r.n_agents},
           {"labels_proven", r.labels_proven},
           {"reference", reference_name(r)},
+          {"decoder", {{"threshold", r.decoder.threshold},
+                       {"search_budget", r.decoder.search_budget.value_or(0)},
+                       {"rate_candidates", r.decoder.rate_candidates.value_or(0)},
+                       {"exchange_pairs", r.decoder.exchange_pairs},
+                       {"rate_swaps", r.decoder.rate_swaps},
+                       {"swap_min_gain", r.decoder.swap_min_gain},
+                       {"schur_tests", r.decoder.schur_tests}}},
           {"raw", metrics_json(r.raw)},
           {"certified", metrics_json(r.certified)},
           {"label_margins", margins_json(r.margins)},
@@ -396,6 +405,13 @@ std::string to_text(const EvaluationReport& r) {
   else
     o << "compared against the labeller (" << r.labels_proven << " of " << r.raw.samples
       << " labels proven optimal): \"optimal\" below means as good as the label\n\n";
+  const infer::DecideOptions& dec = r.decoder;
+  std::snprintf(line, sizeof line,
+                "certified decoding: threshold %.3g, search budget %d, rate candidates %d, exchange pairs %d, "
+                "rate swaps %d (ending at a gain below %g)\n\n",
+                static_cast<double>(dec.threshold), dec.search_budget.value_or(0), dec.rate_candidates.value_or(0),
+                dec.exchange_pairs, dec.rate_swaps, dec.swap_min_gain);
+  o << line;
   o << "                         raw        certified\n";
   auto row = [&](const char* name, double a, double b) {
     std::snprintf(line, sizeof line, "  %-22s %8.4f   %8.4f\n", name, a, b);

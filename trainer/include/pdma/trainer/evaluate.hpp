@@ -92,6 +92,9 @@ struct EvaluationReport {
   /// Evaluated samples whose label is proven optimal (the dataset's `optimal` column). When it is every sample the
   /// metrics compare with the true optimum; otherwise they compare against the labeller ("reference" in to_json).
   std::size_t labels_proven = 0;
+  /// The certified decoder's settings in use: EvaluateOptions::certified with its unset fields resolved for N
+  /// (infer::resolved), and the score threshold in force (the model's when the options leave it unset).
+  infer::DecideOptions decoder;
   DecodingMetrics raw, certified;
   LabelMargins margins;
   BoundComparison lower_bound;
