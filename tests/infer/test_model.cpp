@@ -153,8 +153,8 @@ TEST(ModelForward, PackedLayersOfOddWidthsEqualThePlainReference) {
 TEST(ModelForward, EveryKernelGivesTheGenericKernelsBitsAndTheReference) {
   // The dense kernels (generic, AVX2, AVX-512: as many as this CPU runs) do the same float operations in the same
   // order, so their scores must be bit-identical; the generic one also against the plain double reference. Input
-  // lengths and widths off the 16-float gather step and the output blocks (8, 16, 32/64/128), a 200-wide layer
-  // (two wide blocks, padded), and inputs with many exact zeros (skipped by the gather).
+  // lengths and widths off the 8- and 16-float gather steps and the output blocks (8, 16, 32/64/128), a 200-wide
+  // layer (two wide blocks, padded), and inputs with many exact zeros (skipped by the gather).
   const std::vector<ForwardKernel> kernels{ForwardKernel::generic, ForwardKernel::avx2, ForwardKernel::avx512};
   for (const auto& [n, hidden] : std::vector<std::pair<int, std::vector<int>>>{
            {10, {128, 128}}, {3, {5, 40}}, {12, {9, 17, 33}}, {7, {200}}}) {

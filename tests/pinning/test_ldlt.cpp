@@ -44,8 +44,9 @@ void check_factorisations(std::uint64_t seed) {
     const int r1 = detail::ldlt_factor<NN, detail::Pivots::nonzero>(a.data(), n, shift, f1.data());
     EXPECT_EQ(r0, r1) << "shift " << shift;
     EXPECT_TRUE(same_bits(f0, f1)) << "shift " << shift;
-    const int q0 = detail::ldlt_factor<0, detail::Pivots::nonzero, detail::Divide::exact>(a.data(), n, shift, f0.data());
-    const int q1 = detail::ldlt_factor<NN, detail::Pivots::nonzero, detail::Divide::exact>(a.data(), n, shift, f1.data());
+    using detail::Divide, detail::Pivots;
+    const int q0 = detail::ldlt_factor<0, Pivots::nonzero, Divide::exact>(a.data(), n, shift, f0.data());
+    const int q1 = detail::ldlt_factor<NN, Pivots::nonzero, Divide::exact>(a.data(), n, shift, f1.data());
     EXPECT_EQ(q0, q1);
     EXPECT_TRUE(same_bits(f0, f1)) << "exact division, shift " << shift;
     const int p0 = detail::ldlt_factor<0>(a.data(), n, shift, f0.data());

@@ -5,7 +5,7 @@
 // of the program.
 #include "dense.hpp"
 
-#if PDMA_DENSE_WIDTH >= 16
+#if PDMA_DENSE_WIDTH >= 8
 #include <immintrin.h>
 #endif
 
@@ -74,6 +74,22 @@ inline void blocks_kernel(const float* w, int in, int blocks, const float* nzv, 
   }
 }
 
+#if PDMA_DENSE_WIDTH == 8
+/// For each 8-bit mask m, the positions of its set bits in increasing order, one byte each (the rest 0): the lane
+/// permutation that moves the selected floats of a vector to its front.
+struct CompressTable {
+  unsigned long long lanes[256];
+  constexpr CompressTable() : lanes{} {
+    for (int m = 0; m < 256; ++m) {
+      int t = 0;
+      for (int b = 0; b < 8; ++b)
+        if (m & (1 << b)) lanes[m] |= static_cast<unsigned long long>(b) << (8 * t++);
+    }
+  }
+};
+constexpr CompressTable kCompress{};
+#endif
+
 /// The non-zero inputs in increasing k (see DenseFn); returns their number. A Laplacian has ~N + |E| non-zeros of
 /// N(N+1)/2 and ReLU zeros about half of a hidden layer.
 inline int gather(const float* __restrict x, int in, int block, float* __restrict nzv, float* __restrict nzo) noexcept {
@@ -95,6 +111,20 @@ inline int gather(const float* __restrict x, int in, int block, float* __restric
     _mm512_storeu_ps(nzo + nnz, _mm512_maskz_compress_ps(m, offset));
     nnz += __builtin_popcount(m);
     offset = _mm512_add_ps(offset, step);
+  }
+#elif PDMA_DENSE_WIDTH == 8
+  // 8 at a time: the same with the lane permutation of the mask from a table (AVX2 has no compress).
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 step = _mm256_set1_ps(static_cast<float>(8 * block));
+  __m256 offset = _mm256_mul_ps(_mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_ps(static_cast<float>(block)));
+  for (; k + 8 <= in; k += 8) {
+    const __m256 v = _mm256_loadu_ps(x + k);
+    const int m = _mm256_movemask_ps(_mm256_cmp_ps(v, zero, _CMP_NEQ_UQ));
+    const __m256i lanes = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(&kCompress.lanes[m])));
+    _mm256_storeu_ps(nzv + nnz, _mm256_permutevar8x32_ps(v, lanes));
+    _mm256_storeu_ps(nzo + nnz, _mm256_permutevar8x32_ps(offset, lanes));
+    nnz += __builtin_popcount(static_cast<unsigned>(m));
+    offset = _mm256_add_ps(offset, step);
   }
 #endif
   for (; k < in; ++k) {
