@@ -159,8 +159,8 @@ void run(const DecideOptions& o) {
   if (!o.model.empty()) return run_model(o);
   if (o.compare) throw pdma::InputError("--compare needs --model (the DNN decision to compare with the exact solver)");
   if (o.decoder.given())
-    throw pdma::InputError("--search-budget, --rate-candidates, --exchange-pairs, --rate-swaps and --swap-min-gain need --model (they "
-                           "set the certified decoder of its DNN decision)");
+    throw pdma::InputError("--search-budget, --rate-candidates, --exchange-pairs, --rate-swaps and "
+                           "--swap-min-gain need --model (they set the certified decoder of its DNN decision)");
   const RateParams params(checked_gain(o.control_gain, "--control-gain"), checked_gain(o.pinning_gain, "--pinning-gain"),
                           checked_gain(o.rho_star, "--rho-star"));
   const Graph g = read_graph_file(o.graph);

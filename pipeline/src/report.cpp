@@ -233,7 +233,7 @@ std::string write_report(const ReportContext& c) {
       << " samples, generator seed " << cfg.test_set.seed << "; the model was trained on seed " << cfg.dataset.seed
       << "). Certified decoding: search budget " << *used.search_budget << ", rate candidates "
       << *used.rate_candidates << ", exchange pairs " << cfg.evaluate.exchange_pairs
-      << ", rate swaps " << cfg.evaluate.rate_swaps << " (stop at a gain below " << cfg.evaluate.swap_min_gain
+      << ", rate swaps " << cfg.evaluate.rate_swaps << " (ending at a gain below " << cfg.evaluate.swap_min_gain
       << ").\n\n";
     evaluation_tables(o, i, "eval/evaluation");
   }
