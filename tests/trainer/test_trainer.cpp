@@ -63,6 +63,21 @@ TrainerConfig small_config() {
   return c;
 }
 
+// A model after one epoch of small_config() on `data`.
+infer::Model one_epoch_model(const TrainingData& data) {
+  TrainerConfig c = small_config();
+  c.epochs = 1;
+  return train(data, c).model.value();
+}
+// Evaluation without label margins, timing `latency` decisions and `solver` exact solves.
+EvaluateOptions quick_evaluation(std::size_t latency, std::size_t solver) {
+  EvaluateOptions eo;
+  eo.latency_samples = latency;
+  eo.solver_samples = solver;
+  eo.label_margins = false;
+  return eo;
+}
+
 }  // namespace
 
 TEST(Trainer, LearnsASyntheticTask) {
@@ -174,44 +189,34 @@ TEST(Trainer, ModelFileRoundTripAndHistory) {
 
 TEST(Evaluate, SolverTimeLimitEndsTheSolverTimingEarly) {
   const TrainingData data = exact_labelled(8, 40, 3);
-  TrainerConfig c = small_config();
-  c.epochs = 1;
-  const TrainResult trained = train(data, c);
-  EvaluateOptions eo;
-  eo.latency_samples = 30;
-  eo.solver_samples = 25;
-  eo.label_margins = false;
+  const infer::Model model = one_epoch_model(data);
+  EvaluateOptions eo = quick_evaluation(30, 25);
   eo.solver_time_limit = 0.0;  // no limit: every requested graph
-  EXPECT_EQ(evaluate(trained.model.value(), data, eo).exact_solver.samples, 25u);
+  EXPECT_EQ(evaluate(model, data, eo).exact_solver.samples, 25u);
   eo.solver_time_limit = 1e-300;  // spent by the first solve: no second one starts
-  const EvaluationReport capped = evaluate(trained.model.value(), data, eo);
+  const EvaluationReport capped = evaluate(model, data, eo);
   EXPECT_EQ(capped.exact_solver.samples, 1u);
   EXPECT_NE(to_text(capped).find("exact solver (1 graph)"), std::string::npos);
   eo.solver_time_limit = -1.0;
-  EXPECT_THROW(evaluate(trained.model.value(), data, eo), std::invalid_argument);
+  EXPECT_THROW(evaluate(model, data, eo), std::invalid_argument);
 }
 
 TEST(Evaluate, ReportsTheDecoderSettingsInUse) {
   // The unset rank-window settings resolved for N = 8 (<= 16 agents: 128 / 12), the given ones as given, the model's
   // threshold when none is given; in the JSON and the text.
   const TrainingData data = exact_labelled(8, 20, 5);
-  TrainerConfig c = small_config();
-  c.epochs = 1;
-  const TrainResult trained = train(data, c);
-  EvaluateOptions eo;
-  eo.latency_samples = 0;
-  eo.solver_samples = 0;
-  eo.label_margins = false;
+  const infer::Model model = one_epoch_model(data);
+  EvaluateOptions eo = quick_evaluation(0, 0);
   eo.certified.rate_swaps = 2;
   eo.certified.swap_min_gain = 0.25;
-  const EvaluationReport r = evaluate(trained.model.value(), data, eo);
+  const EvaluationReport r = evaluate(model, data, eo);
   const nlohmann::json j = to_json(r)["decoder"];
   EXPECT_EQ(j["search_budget"], 128);
   EXPECT_EQ(j["rate_candidates"], 12);
   EXPECT_EQ(j["exchange_pairs"], infer::DecideOptions{}.exchange_pairs);
   EXPECT_EQ(j["rate_swaps"], 2);
   EXPECT_EQ(j["swap_min_gain"], 0.25);
-  EXPECT_EQ(j["threshold"], static_cast<double>(trained.model->threshold()));
+  EXPECT_EQ(j["threshold"], static_cast<double>(model.threshold()));
   EXPECT_NE(to_text(r).find("search budget 128, rate candidates 12"), std::string::npos) << to_text(r);
 }
 
