@@ -262,8 +262,9 @@ TEST(CertifiedDecoding, SwapSearchEndsAtALocalMaximumOfTheRate) {
 
 TEST(CertifiedDecoding, SwapSearchStopsAfterASwapBelowTheMinimumGain) {
   // A swap keeps the cardinality k, and every k-set has lambda_min <= C k / N (the all-ones Rayleigh quotient), while
-  // the swaps start from a feasible set (lambda_min >= mu*): where C k / N < 2 mu*, every swap gains less than 100%,
-  // so with swap_min_gain just below 1 the search stops after its first swap, and decides as rate_swaps = 1 does.
+  // the swaps start from a feasible set (lambda_min >= mu*): where C k / N < (1 + g) mu*, every swap gains less than
+  // g, so with swap_min_gain = g the search stops after its first swap, and decides as rate_swaps = 1 does. (The
+  // set before the swaps is the one the decoder without swaps returns.)
   std::size_t checked = 0, swapped = 0;
   for (const int n : {20, 30}) {
     const Model model = test::random_model(n, {24}, 90 + n);
@@ -280,7 +281,8 @@ TEST(CertifiedDecoding, SwapSearchStopsAfterASwapBelowTheMinimumGain) {
     Decider a(model, one), b(model, stop), c(model, none);
     for (const auto& g : graph_zoo(n, 80, 900 + n)) {
       const Decision& dc = c.decide(g);
-      if (!(params.pinning_gain * static_cast<double>(dc.pinning.size()) / n < 2.0 * params.mu_star())) continue;
+      const double bound = params.pinning_gain * static_cast<double>(dc.pinning.size()) / n;
+      if (!(bound < (1.0 + stop.swap_min_gain) * params.mu_star())) continue;
       const Decision& da = a.decide(g);
       const Decision& db = b.decide(g);
       EXPECT_EQ(da.pinning, db.pinning) << pinning::graph_to_json(g);
