@@ -73,7 +73,7 @@ struct DecideOptions {
   int rate_swaps = 4;
   /// The swap search also ends after a swap that raised lambda_min by less than this fraction of it (0: only at
   /// rate_swaps or at a local maximum). 0.005, chosen on the N = 30 tuning set (seed 3): cardinality-optimal 0.9767
-  /// against 0.9772 with 0, p50 latency -18% (models/README.md). Range [0, 1).
+  /// against 0.9772 with 0, p50 latency -15% (models/README.md). Range [0, 1).
   double swap_min_gain = 0.005;
   /// Certified decoding: the tests of the cardinality and rate searches as Schur complements on the unpinned
   /// agents U (S passes at shift s iff I - C B_UU is positive definite, B = (L + (C - s) I)^{-1} computed once per
