@@ -34,28 +34,25 @@ inline double feasibility_shift(const RateParams& p) noexcept { return p.mu_star
 template <int NN = 0>
 inline bool ldl_positive_definite(double* a, int n_runtime) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
-  // NN > 0: column i is first copied to a contiguous buffer, so the row updates read it contiguously (vectorisable;
-  // the same operations on the same values, hence the same bits).
+  // Column i is read as c[l s]: in place (stride N), or for NN > 0 from a contiguous copy (stride 1), so the row
+  // updates read it contiguously (vectorisable; the same operations on the same values, hence the same bits).
   [[maybe_unused]] double col[NN > 0 ? NN : 1];
   for (int i = 0; i < n; ++i) {
     const double d = a[i * n + i];
     if (!(d > 0.0)) return false;
     const double inv = 1.0 / d;
+    const double* c = a + i;
+    int s = n;
     if constexpr (NN > 0) {
       for (int l = i + 1; l < n; ++l) col[l] = a[l * n + i];
-      for (int j = i + 1; j < n; ++j) {
-        double* rj = a + j * n;
-        const double f = col[j] * inv;
-        if (f == 0.0) continue;
-        for (int l = i + 1; l <= j; ++l) rj[l] -= f * col[l];
-      }
-    } else {
-      for (int j = i + 1; j < n; ++j) {
-        double* rj = a + j * n;
-        const double f = rj[i] * inv;
-        if (f == 0.0) continue;
-        for (int l = i + 1; l <= j; ++l) rj[l] -= f * a[l * n + i];
-      }
+      c = col;
+      s = 1;
+    }
+    for (int j = i + 1; j < n; ++j) {
+      double* rj = a + j * n;
+      const double f = c[j * s] * inv;
+      if (f == 0.0) continue;
+      for (int l = i + 1; l <= j; ++l) rj[l] -= f * c[l * s];
     }
   }
   return true;
@@ -82,7 +79,7 @@ inline int ldlt_factor(const double* a, int n_runtime, double shift, double* f) 
     f[i * n + i] = a[i * n + i] - shift;
   }
   int negative = 0;
-  // NN > 0: column i copied to a contiguous buffer first (as in ldl_positive_definite).
+  // Column i as c[l s], from a contiguous copy for NN > 0 (as in ldl_positive_definite).
   [[maybe_unused]] double col[NN > 0 ? NN : 1];
   for (int i = 0; i < n; ++i) {
     const double d = f[i * n + i];
@@ -93,20 +90,18 @@ inline int ldlt_factor(const double* a, int n_runtime, double shift, double* f) 
       negative += d < 0.0;
     }
     const double inv = 1.0 / d;
+    const double* c = f + i;
+    int s = n;
     if constexpr (NN > 0) {
       for (int l = i + 1; l < n; ++l) col[l] = f[l * n + i];
-      for (int j = i + 1; j < n; ++j) {
-        const double m = divide == Divide::exact ? col[j] / d : col[j] * inv;
-        if (m == 0.0) continue;
-        double* rj = f + j * n;
-        for (int l = i + 1; l <= j; ++l) rj[l] -= m * col[l];
-      }
-    } else {
-      for (int j = i + 1; j < n; ++j) {
-        const double m = divide == Divide::exact ? f[j * n + i] / d : f[j * n + i] * inv;
-        if (m == 0.0) continue;
-        for (int l = i + 1; l <= j; ++l) f[j * n + l] -= m * f[l * n + i];
-      }
+      c = col;
+      s = 1;
+    }
+    for (int j = i + 1; j < n; ++j) {
+      const double m = divide == Divide::exact ? c[j * s] / d : c[j * s] * inv;
+      if (m == 0.0) continue;
+      double* rj = f + j * n;
+      for (int l = i + 1; l <= j; ++l) rj[l] -= m * c[l * s];
     }
     for (int j = i + 1; j < n; ++j) {
       if constexpr (divide == Divide::exact) {
