@@ -294,25 +294,29 @@ class ExactSearch {
     }
   }
 
-  // Eliminates agent i with pivot d > 0 (T_i(i, i), plus C when pinned): T_{i+1} = T_i - T_i(:, i) T_i(i, :) / d
-  // on rows/columns > i, keeping the LDL^T factor column of agent i. Forms T_{i+1}'s diagonal and row i+1 only
-  // (the rest when the search descends below i+1); completes T_i first if needed. The sum of T_{i+1}'s entries
-  // follows without a pass over them: sum(T_i restricted to > i) - r^2 / d with r the off-diagonal sum of
-  // column i.
+  // A child of a node at depth i: agent i eliminated with pivot d > 0 (T_i(i, i), plus C when pinned), r the
+  // off-diagonal sum of row i of T_i (row_sum(i)). Its reciprocal pivot and the sum of T_{i+1}'s entries,
+  // sum(T_i restricted to > i) - r^2 / d, are shared by the child's tests and its elimination (the same bits).
+  struct Child {
+    double d, inv, sum;
+  };
+  Child child(int i, double d, double r) const { return {d, 1.0 / d, sum_[i] - diag(i)[i] - 2.0 * r - r * r / d}; }
+
+  // Eliminates agent i as `ch`: T_{i+1} = T_i - T_i(:, i) T_i(i, :) / d on rows/columns > i, keeping the LDL^T
+  // factor column of agent i. Forms T_{i+1}'s diagonal and row i+1 only (the rest when the search descends below
+  // i+1); completes T_i first if needed.
   template <bool Free = false>
-  void eliminate(int i, double d) {
+  void eliminate(int i, const Child& ch) {
     if (!complete_[i]) complete_rows<Free>(i);
     const double* row = tmat(i) + idx(i, 0);
     const double* di = diag(i);
     double* dn = diag(i + 1);
     double* col = &lcol_[idx(i, 0)];
-    d_[i] = d;
-    const double inv = 1.0 / d;
-    double r = 0.0;
+    d_[i] = ch.d;
+    const double inv = ch.inv;
     for (int j = i + 1; j < n_; ++j) {
       const double v = row[j];
       col[j] = v * inv;
-      r += v;
       dn[j] = di[j] - v * col[j];
     }
     if (i + 1 < n_) {
@@ -324,7 +328,7 @@ class ExactSearch {
         for (int l = i + 2; l < n_; ++l) o[l] = sr[l] - f * col[l];
       complete_[i + 1] = 0;
     }
-    sum_[i + 1] = sum_[i] - di[i] - 2.0 * r - r * r / d;
+    sum_[i + 1] = ch.sum;
   }
 
   // Inverse iteration at a leaf, where the LDL^T factor of M_S - t I (positive definite, t < lambda_min) is at hand,
@@ -400,7 +404,7 @@ class ExactSearch {
     for (int i = 0; i < n_; ++i) {
       const double d = diag(i)[i] + (s_[i] ? c_ : 0.0);
       if (!(d > 0.0)) return i;
-      eliminate(i, d);
+      eliminate(i, child(i, d, row_sum(i)));
     }
     return n_;
   }
@@ -505,7 +509,7 @@ class ExactSearch {
     cut_ = std::min(refactor_path(std::max(t_old, rho * (1.0 - kCollectWindow))), n_ - 1);
   }
 
-  // Necessary conditions for the trailing block after eliminating agent i with pivot d to complete to a positive
+  // Necessary conditions for the trailing block after eliminating agent i as `ch` to complete to a positive
   // definite matrix with `need` more pins among agents > i, from T_{i+1}'s diagonal and entry sum alone (computed
   // exactly as eliminate() would), so that a child that fails them costs O(N), not a rank-one update:
   //  - look-ahead: Schur-complement diagonals only fall as agents are eliminated, so an agent j with
@@ -513,24 +517,12 @@ class ExactSearch {
   //    pin cannot lift, ends the branch;
   //  - Rayleigh quotient of T_{i+1} + C Psi at the all-ones vector: at most sum(T_{i+1}) + C * need, which must be
   //    positive.
-  bool child_viable(int i, double d, int need) const {
+  bool child_viable(int i, const Child& ch, int need) const {
     if (i + 1 == n_) return true;  // the child is a leaf
-    return child_viable(i, d, need, row_sum(i));
-  }
-  // The off-diagonal sum of row i of T_i.
-  double row_sum(int i) const {
-    const double* row = t_mats_.data() + static_cast<std::size_t>(i) * nn_ + idx(i, 0);
-    double r = 0.0;
-    for (int j = i + 1; j < n_; ++j) r += row[j];
-    return r;
-  }
-  // The same with r, the off-diagonal sum of row i of T_i, given (summed in the same order).
-  bool child_viable(int i, double d, int need, double r) const {
-    if (i + 1 == n_) return true;
-    const double* row = t_mats_.data() + static_cast<std::size_t>(i) * nn_ + idx(i, 0);
+    if (!(ch.sum + c_ * need > 0.0)) return false;
+    const double* row = tmat_row(i);
     const double* di = diag(i);
-    const double inv = 1.0 / d;
-    if (!(sum_[i] - di[i] - 2.0 * r - r * r / d + c_ * need > 0.0)) return false;
+    const double inv = ch.inv;
     int forced = 0;
     for (int j = i + 1; j < n_; ++j) {
       const double v = row[j];
@@ -540,6 +532,14 @@ class ExactSearch {
       }
     }
     return true;
+  }
+  // Row i of T_i and its off-diagonal sum.
+  const double* tmat_row(int i) const { return t_mats_.data() + static_cast<std::size_t>(i) * nn_ + idx(i, 0); }
+  double row_sum(int i) const {
+    const double* row = tmat_row(i);
+    double r = 0.0;
+    for (int j = i + 1; j < n_; ++j) r += row[j];
+    return r;
   }
 
   // Called when nodes_ reaches next_check_ (never without a budget): true, with the search unwinding (cut_ < every
@@ -594,22 +594,28 @@ class ExactSearch {
     // The last agent of a component without a pin must be pinned (a component without a pin has lambda = 0).
     const bool must_pin = comp_last_[comp] == i && comp_pins_[comp] == 0;
     if constexpr (!Free) {
-      if (need > 0 && di[i] + c_ > 0.0 && child_viable(i, di[i] + c_, need - 1)) {
-        s_[i] = 1;
-        ++comp_pins_[comp];
-        eliminate(i, di[i] + c_);
-        dfs<false>(i + 1, used + 1);
-        --comp_pins_[comp];
-        s_[i] = 0;
-        if (cut_ < i) return;
-        if (cut_ == i) cut_ = n_;
+      if (need > 0 && di[i] + c_ > 0.0) {
+        const Child ch = child(i, di[i] + c_, row_sum(i));
+        if (child_viable(i, ch, need - 1)) {
+          s_[i] = 1;
+          ++comp_pins_[comp];
+          eliminate(i, ch);
+          dfs<false>(i + 1, used + 1);
+          --comp_pins_[comp];
+          s_[i] = 0;
+          if (cut_ < i) return;
+          if (cut_ == i) cut_ = n_;
+        }
       }
-      // T_i may have been refactored under a raised threshold inside the subtree.
-      if (need < remaining && !must_pin && di[i] > 0.0 && child_viable(i, di[i], need)) {
-        s_[i] = 0;
-        eliminate(i, di[i]);
-        dfs<false>(i + 1, used);
-        if (cut_ == i) cut_ = n_;
+      // T_i may have been refactored under a raised threshold inside the subtree (row i's sum is taken again).
+      if (need < remaining && !must_pin && di[i] > 0.0) {
+        const Child ch = child(i, di[i], row_sum(i));
+        if (child_viable(i, ch, need)) {
+          s_[i] = 0;
+          eliminate(i, ch);
+          dfs<false>(i + 1, used);
+          if (cut_ == i) cut_ = n_;
+        }
       }
     } else {
       // The child with the larger all-ones Rayleigh slack first (rule 3 of the cuts: sum(T_{i+1}) + C * pins
@@ -621,22 +627,28 @@ class ExactSearch {
         // T_i may have been refactored under a raised threshold inside the first subtree (then r is recomputed).
         const double rs = t_ == t_entry ? r : row_sum(i);
         if ((pass == 0) == pin_first) {
-          if (need > 0 && di[i] + c_ > 0.0 && child_viable(i, di[i] + c_, need - 1, rs)) {
-            s_[i] = 1;
-            ++comp_pins_[comp];
-            eliminate<true>(i, di[i] + c_);
-            dfs<true>(i + 1, used + 1);
-            --comp_pins_[comp];
+          if (need > 0 && di[i] + c_ > 0.0) {
+            const Child ch = child(i, di[i] + c_, rs);
+            if (child_viable(i, ch, need - 1)) {
+              s_[i] = 1;
+              ++comp_pins_[comp];
+              eliminate<true>(i, ch);
+              dfs<true>(i + 1, used + 1);
+              --comp_pins_[comp];
+              s_[i] = 0;
+              if (cut_ < i) return;
+              if (cut_ == i) cut_ = n_;
+            }
+          }
+        } else if (need < remaining && !must_pin && di[i] > 0.0) {
+          const Child ch = child(i, di[i], rs);
+          if (child_viable(i, ch, need)) {
             s_[i] = 0;
+            eliminate<true>(i, ch);
+            dfs<true>(i + 1, used);
             if (cut_ < i) return;
             if (cut_ == i) cut_ = n_;
           }
-        } else if (need < remaining && !must_pin && di[i] > 0.0 && child_viable(i, di[i], need, rs)) {
-          s_[i] = 0;
-          eliminate<true>(i, di[i]);
-          dfs<true>(i + 1, used);
-          if (cut_ < i) return;
-          if (cut_ == i) cut_ = n_;
         }
       }
     }
