@@ -166,8 +166,8 @@ class Decider::Impl {
   // feasible at s iff I - C B_UU is positive definite, U the unpinned agents (Haynsworth inertia additivity), a
   // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
   // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
-  // pivots' inverses in `spiv_`).
-  std::vector<double> lapc_, binv_, binv2_, sfac_, swk_, spiv_;
+  // pivots' inverses in `spiv_`). `lapc_` (L + C I) and `inv_work_` (N) are the inverse's input and scratch.
+  std::vector<double> lapc_, inv_work_, binv_, binv2_, sfac_, swk_, spiv_;
   std::vector<int> fac_u_, list_u_;
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
@@ -357,6 +357,7 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   comp_ranks_.assign(n_, 0u);
   comp_fixed_.assign(n_, 0);
   lapc_.assign(amat_.size(), 0.0);
+  inv_work_.assign(n_, 0.0);
   binv_.assign(amat_.size(), 0.0);
   binv2_.assign(amat_.size(), 0.0);
   bcur_ = binv_.data();
@@ -930,9 +931,9 @@ bool Decider::Impl::load_inverse_at(double shift, double* out) noexcept {
       const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
       lapc_[ij] = lap_[ij] + (i == j ? c : 0.0);
     }
-  if (n_ == 10) return dk::inverse_spd<10>(lapc_.data(), n_, shift, out);
-  if (n_ == 30) return dk::inverse_spd<30>(lapc_.data(), n_, shift, out);
-  return dk::inverse_spd<0>(lapc_.data(), n_, shift, out);
+  if (n_ == 10) return dk::inverse_spd<10>(lapc_.data(), n_, shift, out, inv_work_.data());
+  if (n_ == 30) return dk::inverse_spd<30>(lapc_.data(), n_, shift, out, inv_work_.data());
+  return dk::inverse_spd<0>(lapc_.data(), n_, shift, out, inv_work_.data());
 }
 
 int Decider::Impl::factor_unpinned(const int* d, int m) noexcept {

@@ -1,7 +1,7 @@
 // The dense kernels of detail/ldlt.hpp: the compile-time-size paths (NN > 0, which read column i from a contiguous
-// copy) against the run-time-size path bit for bit, and the inverse against a Gauss-Jordan elimination written
-// out plainly (row k scaled, then column k cleared from every other row before its update) bit for bit and against
-// the product with the matrix.
+// copy) against the run-time-size path bit for bit; the inverse (a symmetric sweep) against a Gauss-Jordan
+// elimination written out plainly and against the product with the matrix; the row-wise solve against ldlt_solve
+// and the residual.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -62,20 +62,19 @@ void check_factorisations(std::uint64_t seed) {
   }
 }
 
-// (A - shift I)^{-1} by Gauss-Jordan as the kernel documents it: row k divided by the pivot (its own entry
-// replaced by 1 first), then for every other row i with m = B(i, k): B(i, k) = 0, row i -= m row k.
+// (A - shift I)^{-1} by Gauss-Jordan elimination on the full matrix: row k divided by the pivot, then column k
+// cleared from every other row (an independent reference: N^3 operations in another order).
 bool reference_inverse(const std::vector<double>& a, int n, double shift, std::vector<double>& b) {
   b = a;
   for (int i = 0; i < n; ++i) b[i * n + i] -= shift;
   for (int k = 0; k < n; ++k) {
     const double p = b[k * n + k];
     if (!(p > 0.0)) return false;
-    const double ip = 1.0 / p;
     b[k * n + k] = 1.0;
-    for (int l = 0; l < n; ++l) b[k * n + l] *= ip;
+    for (int l = 0; l < n; ++l) b[k * n + l] /= p;
     for (int i = 0; i < n; ++i) {
       const double m = b[i * n + k];
-      if (i == k || m == 0.0) continue;
+      if (i == k) continue;
       b[i * n + k] = 0.0;
       for (int l = 0; l < n; ++l) b[i * n + l] -= m * b[k * n + l];
     }
@@ -87,17 +86,20 @@ template <int NN>
 void check_inverse(std::uint64_t seed) {
   const int n = NN;
   const std::vector<double> a = pinned_laplacian(n, seed);
-  for (const double shift : {-0.5, 0.05, 0.2}) {
-    std::vector<double> ref, b0(a.size()), b1(a.size());
+  for (const double shift : {-0.5, 0.05, 0.2, 1e3}) {
+    std::vector<double> ref, b0(a.size()), b1(a.size()), work(n);
     const bool ok = reference_inverse(a, n, shift, ref);
-    ASSERT_EQ(detail::inverse_spd<0>(a.data(), n, shift, b0.data()), ok);
-    ASSERT_EQ(detail::inverse_spd<NN>(a.data(), n, shift, b1.data()), ok);
+    ASSERT_EQ(detail::inverse_spd<0>(a.data(), n, shift, b0.data(), work.data()), ok) << "shift " << shift;
+    ASSERT_EQ(detail::inverse_spd<NN>(a.data(), n, shift, b1.data(), work.data()), ok) << "shift " << shift;
     if (!ok) continue;
-    // Bits, with -0 and +0 counted equal (the kernel writes -(m x) where the reference writes 0 - m x).
-    for (std::size_t k = 0; k < a.size(); ++k) {
-      EXPECT_EQ(b0[k], ref[k]) << k;
-      EXPECT_EQ(b1[k], ref[k]) << k;
-    }
+    EXPECT_TRUE(same_bits(b0, b1)) << "shift " << shift;
+    double scale = 0.0;
+    for (const double v : ref) scale = std::max(scale, std::abs(v));
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        EXPECT_EQ(b1[i * n + j], b1[j * n + i]) << i << ", " << j;  // exactly symmetric
+        EXPECT_NEAR(b1[i * n + j], ref[i * n + j], 1e-13 * scale) << i << ", " << j;
+      }
     // (A - shift I) B = I to rounding.
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j) {
@@ -105,6 +107,31 @@ void check_inverse(std::uint64_t seed) {
         for (int l = 0; l < n; ++l) s += (a[i * n + l] - (i == l ? shift : 0.0)) * b1[l * n + j];
         EXPECT_NEAR(s, i == j ? 1.0 : 0.0, 1e-10);
       }
+  }
+}
+
+// ldlt_solve_by_rows: the run-time and compile-time sizes give the same bits, the result is ldlt_solve's to
+// rounding and solves (A - shift I) y = x.
+template <int NN>
+void check_solve_by_rows(std::uint64_t seed) {
+  const int n = NN;
+  const std::vector<double> a = pinned_laplacian(n, seed);
+  std::vector<double> f(a.size()), x(n), y0(n), y1(n), yr(n);
+  for (int i = 0; i < n; ++i) x[i] = 1.0 + 0.37 * ((i * 5) % 7) - 0.5 * (i % 3);
+  for (const double shift : {-0.5, 0.05}) {
+    ASSERT_EQ(detail::ldlt_factor<NN>(a.data(), n, shift, f.data()), 0) << "shift " << shift;
+    detail::ldlt_solve_by_rows<0>(f.data(), n, x.data(), y0.data());
+    detail::ldlt_solve_by_rows<NN>(f.data(), n, x.data(), y1.data());
+    detail::ldlt_solve<NN>(f.data(), nullptr, n, x.data(), yr.data());
+    EXPECT_TRUE(same_bits(y0, y1)) << "shift " << shift;
+    double scale = 0.0;
+    for (const double v : yr) scale = std::max(scale, std::abs(v));
+    for (int i = 0; i < n; ++i) {
+      EXPECT_NEAR(y1[i], yr[i], 1e-13 * scale) << i;
+      double r = -x[i];
+      for (int l = 0; l < n; ++l) r += (a[i * n + l] - (i == l ? shift : 0.0)) * y1[l];
+      EXPECT_NEAR(r, 0.0, 1e-11 * scale) << i;
+    }
   }
 }
 
@@ -117,9 +144,16 @@ TEST(DenseKernels, FixedSizeFactorisationsGiveTheRunTimeSizeBits) {
   }
 }
 
-TEST(DenseKernels, InverseIsTheGaussJordanEliminationBitForBit) {
+TEST(DenseKernels, InverseIsExactlySymmetricAndGaussJordansToRounding) {
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     check_inverse<10>(seed);
     check_inverse<30>(200 + seed);
+  }
+}
+
+TEST(DenseKernels, RowWiseSolveIsTheColumnSweepsToRounding) {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    check_solve_by_rows<10>(seed);
+    check_solve_by_rows<30>(300 + seed);
   }
 }

@@ -153,6 +153,29 @@ inline void ldlt_solve(const double* f, const double* d, int n_runtime, const do
   }
 }
 
+/// Solves L D L^T y = x for a factor of ldlt_factor (Storage::rows) with the back substitution by rows of L, last
+/// row first: once y_q is final, y_i -= L(q, i) y_q for every i < q, a contiguous update with no serial chain of
+/// subtractions (ldlt_solve's column sweep adds each y_i's terms in the opposite order, in one dependent chain per
+/// entry). Forward substitution and pivots as in ldlt_solve; the result differs from it in the last bits. `y` may
+/// be `x`.
+template <int NN = 0>
+inline void ldlt_solve_by_rows(const double* f, int n_runtime, const double* x, double* y) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  if (y != x)
+    for (int i = 0; i < n; ++i) y[i] = x[i];
+  for (int i = 1; i < n; ++i) {
+    double s = y[i];
+    for (int q = 0; q < i; ++q) s -= f[i * n + q] * y[q];
+    y[i] = s;
+  }
+  for (int i = 0; i < n; ++i) y[i] /= f[i * n + i];
+  for (int q = n - 1; q > 0; --q) {
+    const double* fq = f + q * n;
+    const double yq = y[q];
+    for (int i = 0; i < q; ++i) y[i] -= fq[i] * yq;
+  }
+}
+
 /// lambda_min of A (symmetric, row-major, lower triangle read; A - lower I positive definite) by shifted inverse
 /// iteration: each step solves (A - sigma I) w = u, u <- w / |w|; the Rayleigh quotient rq (>= lambda_min) and the
 /// residual r = |A u - rq u| follow from the solve without a product with A (A u = sigma u + u_prev / |w|), and
@@ -179,7 +202,7 @@ inline double inverse_iteration(const double* a, int n_runtime, double lower, bo
   for (int i = 0; i < n; ++i) u[i] *= norm;
   double prev_r = std::numeric_limits<double>::infinity();
   for (int it = 0; it < 60; ++it) {
-    ldlt_solve<NN>(fa, nullptr, n, u, w);
+    ldlt_solve_by_rows<NN>(fa, n, u, w);
     double ww = 0.0;
     for (int i = 0; i < n; ++i) ww += w[i] * w[i];
     const double wn = std::sqrt(ww);
@@ -219,34 +242,43 @@ inline double inverse_iteration(const double* a, int n_runtime, double lower, bo
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written) by Gauss-Jordan elimination
-/// in place without pivoting: step k divides row k by the pivot and clears column k from every other row. N^3
-/// multiply-adds on whole contiguous rows (1.3x faster at N = 30 than N^3 / 2 by an LDL^T factor, its triangular
-/// inverse and the product, whose loops are strided). The pivots are those of the LDL^T factorisation, so A - shift I
-/// is positive definite iff all are positive; false at the first that is not.
+/// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written, exactly symmetric) by the
+/// symmetric sweep operator without pivoting, on the lower triangle of b: sweeping pivot k (d = H_kk) sets
+/// H_ij -= H_ik H_jk / d (i, j != k), H_ik = H_ik / d, H_kk = -1 / d, so that with the pivots K swept
+/// H = [[-A_KK^{-1}, A_KK^{-1} A_KR], [A_RK A_KK^{-1}, A_RR - A_RK A_KK^{-1} A_KR]] and, all swept, H = -B.
+/// N^3 / 2 multiply-adds on contiguous row prefixes; a row whose H_ik is zero (most of them while the Laplacian's
+/// fill is low) is skipped. The pivots are those of the LDL^T factorisation, so A - shift I is positive definite iff
+/// all are positive; false at the first that is not. `work`: N scratch.
 template <int NN = 0>
-inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b) noexcept {
+inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b, double* work) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < i; ++j) b[i * n + j] = b[j * n + i] = a[i * n + j];
+    for (int j = 0; j < i; ++j) b[i * n + j] = a[i * n + j];
     b[i * n + i] = a[i * n + i] - shift;
   }
+  double* s = work;  // s_j = H_jk / d, with s_k = 0 so that the row updates leave column k alone
   for (int k = 0; k < n; ++k) {
-    double* bk = b + k * n;
-    const double p = bk[k];
-    if (!(p > 0.0)) return false;
-    const double ip = 1.0 / p;
-    bk[k] = 1.0;
-    for (int l = 0; l < n; ++l) bk[l] *= ip;
-    // Row i: bi -= m bk with bi[k] then set to 0 - m bk[k] = -(m bk[k]), the value of clearing it first. Written after
-    // the row's update, not before: a store just ahead of the row's (vector) loads would stall their forwarding.
+    const double d = b[k * n + k];
+    if (!(d > 0.0)) return false;
+    const double inv = 1.0 / d;
+    for (int j = 0; j < k; ++j) s[j] = b[k * n + j] * inv;
+    s[k] = 0.0;
+    for (int j = k + 1; j < n; ++j) s[j] = b[j * n + k] * inv;
+    // Row k is not updated (H_kk = 0 there); H_ik is read before row i changes.
     for (int i = 0; i < n; ++i) {
+      if (i == k) continue;
       double* bi = b + i * n;
-      const double m = bi[k];
-      if (i == k || m == 0.0) continue;
-      for (int l = 0; l < n; ++l) bi[l] -= m * bk[l];
-      bi[k] = -(m * bk[k]);
+      const double m = i < k ? b[k * n + i] : bi[k];
+      if (m == 0.0) continue;
+      for (int j = 0; j <= i; ++j) bi[j] -= m * s[j];
     }
+    for (int j = 0; j < k; ++j) b[k * n + j] = s[j];
+    for (int j = k + 1; j < n; ++j) b[j * n + k] = s[j];
+    b[k * n + k] = -inv;
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < i; ++j) b[j * n + i] = b[i * n + j] = -b[i * n + j];
+    b[i * n + i] = -b[i * n + i];
   }
   return true;
 }
