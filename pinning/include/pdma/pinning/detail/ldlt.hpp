@@ -264,7 +264,7 @@ inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b,
     for (int j = 0; j < k; ++j) s[j] = b[k * n + j] * inv;
     s[k] = 0.0;
     for (int j = k + 1; j < n; ++j) s[j] = b[j * n + k] * inv;
-    // Row k is not updated (H_kk = 0 there); H_ik is read before row i changes.
+    // Row k is skipped (rewritten below); m = H_ik is read before row i changes.
     for (int i = 0; i < n; ++i) {
       if (i == k) continue;
       double* bi = b + i * n;
