@@ -117,6 +117,19 @@ inline int ldlt_factor(const double* a, int n_runtime, double shift, double* f) 
 /// Where an LDL^T factor lives (see the file comment).
 enum class Storage { rows, columns };
 
+/// For a factor of ldlt_factor (Storage::rows): y <- D^{-1} L^{-1} y, the forward substitution and the division by
+/// the pivots that ldlt_solve and ldlt_solve_by_rows share.
+template <int NN = 0>
+inline void ldlt_forward_rows(const double* f, int n_runtime, double* y) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  for (int i = 1; i < n; ++i) {
+    double s = y[i];
+    for (int q = 0; q < i; ++q) s -= f[i * n + q] * y[q];
+    y[i] = s;
+  }
+  for (int i = 0; i < n; ++i) y[i] /= f[i * n + i];
+}
+
 /// Solves L D L^T y = x. Storage::rows: the factor of ldlt_factor in `f`, `d` unused. Storage::columns: L(i, q) at
 /// f[q N + i] (i > q) and the pivots in `d`. Both run the same operations in the same order (forward substitution,
 /// the division by the pivots, back substitution), so the same factor gives the same bits; each sweeps its storage
@@ -127,12 +140,7 @@ inline void ldlt_solve(const double* f, const double* d, int n_runtime, const do
   if (y != x)
     for (int i = 0; i < n; ++i) y[i] = x[i];
   if constexpr (storage == Storage::rows) {
-    for (int i = 1; i < n; ++i) {
-      double s = y[i];
-      for (int q = 0; q < i; ++q) s -= f[i * n + q] * y[q];
-      y[i] = s;
-    }
-    for (int i = 0; i < n; ++i) y[i] /= f[i * n + i];
+    ldlt_forward_rows<NN>(f, n, y);
     for (int i = n - 2; i >= 0; --i) {
       double s = y[i];
       for (int q = i + 1; q < n; ++q) s -= f[q * n + i] * y[q];
@@ -156,19 +164,14 @@ inline void ldlt_solve(const double* f, const double* d, int n_runtime, const do
 /// Solves L D L^T y = x for a factor of ldlt_factor (Storage::rows) with the back substitution by rows of L, last
 /// row first: once y_q is final, y_i -= L(q, i) y_q for every i < q, a contiguous update with no serial chain of
 /// subtractions (ldlt_solve's column sweep adds each y_i's terms in the opposite order, in one dependent chain per
-/// entry). Forward substitution and pivots as in ldlt_solve; the result differs from it in the last bits. `y` may
-/// be `x`.
+/// entry). Forward substitution and pivots by ldlt_forward_rows, as in ldlt_solve; the result differs from it in
+/// the last bits. `y` may be `x`.
 template <int NN = 0>
 inline void ldlt_solve_by_rows(const double* f, int n_runtime, const double* x, double* y) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
   if (y != x)
     for (int i = 0; i < n; ++i) y[i] = x[i];
-  for (int i = 1; i < n; ++i) {
-    double s = y[i];
-    for (int q = 0; q < i; ++q) s -= f[i * n + q] * y[q];
-    y[i] = s;
-  }
-  for (int i = 0; i < n; ++i) y[i] /= f[i * n + i];
+  ldlt_forward_rows<NN>(f, n, y);
   for (int q = n - 1; q > 0; --q) {
     const double* fq = f + q * n;
     const double yq = y[q];
