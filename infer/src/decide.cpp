@@ -103,9 +103,11 @@ class Decider::Impl {
   bool decode_certified(Decision& out, Tests& tests);
   bool add_drop(Decision& out, int& count) noexcept;
   bool add_drop_schur(Decision& out, int& count) noexcept;
-  bool exchange_setup(const std::uint8_t* mask, int negatives, int& m, int& np) noexcept;
+  void split_by_score(const std::uint8_t* mask, int& m, int& np) noexcept;
+  bool exchange_setup(const std::uint8_t* mask, int& m, int& np) noexcept;
   bool exchange_search(std::uint8_t* mask, int& count, int lower) noexcept;
   bool swap_search(std::uint8_t* mask) noexcept;
+  bool swap_inverse(const std::uint8_t* mask, double shift) noexcept;
   bool load_inverse(double shift) noexcept;
   bool load_inverse_at(double shift, double* out) noexcept;
   int factor_unpinned(const int* d, int m) noexcept;
@@ -166,8 +168,10 @@ class Decider::Impl {
   // feasible at s iff I - C B_UU is positive definite, U the unpinned agents (Haynsworth inertia additivity), a
   // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
   // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
-  // pivots' inverses in `spiv_`). `lapc_` (L + C I) and `inv_work_` (N) are the inverse's input and scratch.
+  // pivots' inverses in `spiv_`). `lapc_` (L + C I, or L + C Psi_S for swap_inverse) and `inv_work_` (N) are the
+  // inverses' input and scratch.
   std::vector<double> lapc_, inv_work_, binv_, binv2_, sfac_, swk_, spiv_;
+  std::vector<double> kinv_;  // (L + C Psi_S - s I)^{-1} of the swap search (swap_inverse)
   std::vector<int> fac_u_, list_u_;
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
@@ -179,9 +183,10 @@ class Decider::Impl {
   bool inv_loaded_[2] = {false, false};
   bool inv_ok_[2] = {false, false};
   double inv_at_[2] = {0.0, 0.0};
-  // Exchange and swap searches (exchange_setup): Y = L^{-1} E and W = G_UU^{-1} E, E_ki = G_{u_k a_i} for the
+  // Exchange search (exchange_setup): Y = L^{-1} E and W = G_UU^{-1} E, E_ki = G_{u_k a_i} for the
   // pinned agents a_i (|U| x |P|, row k at k |P|), X = L^{-1} (rows of N), the diagonal of G_UU^{-1}, Z_aa per
-  // pinned agent, the pinned agents in ascending score.
+  // pinned agent; the pinned agents in ascending score (xp_, the unpinned in list_u_: split_by_score, which the
+  // swap search shares).
   std::vector<double> xy_, xw_, xl_, xgd_, xq_;
   std::vector<int> xp_;
   std::vector<std::uint32_t> comp_ranks_;  // per component: the window bits of its agents
@@ -360,6 +365,7 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   inv_work_.assign(n_, 0.0);
   binv_.assign(amat_.size(), 0.0);
   binv2_.assign(amat_.size(), 0.0);
+  kinv_.assign(amat_.size(), 0.0);
   bcur_ = binv_.data();
   sfac_.assign(amat_.size(), 0.0);
   swk_.assign(amat_.size(), 0.0);
@@ -722,41 +728,31 @@ bool Decider::Impl::add_drop_schur(Decision& out, int& count) noexcept {
   return true;
 }
 
-/// The common part of the exchange and swap searches, at the shift B was loaded at (load_inverse): U (unpinned)
-/// and P (pinned) of `mask`, both in ascending score (u = list_u_, xp_), the LDL^T of A = G_UU = I - C B_UU with
-/// exactly `negatives` negative pivots (0: positive definite, the prefix-sharing factor_unpinned; 1: an indefinite
-/// factor, no pivoting), the diagonal of A^{-1} (xgd_) and, per pinned agent a (column i of P), y = L^{-1} e_a,
-/// w = A^{-1} e_a (xy_, xw_; e_a = G_Ua over U's positions) and Z_aa = G_aa - e_a^T A^{-1} e_a (xq_). O(|U|^3 +
-/// |P| |U|^2), the inner loops over contiguous rows. False when the factor does not have that inertia (or a pivot
-/// vanishes).
-bool Decider::Impl::exchange_setup(const std::uint8_t* mask, int negatives, int& m, int& np) noexcept {
-  const int n = n_;
-  const double c = model_->decision().pinning_gain;
-  const double* b = bcur_;
+/// U (unpinned, list_u_, m agents) and P (pinned, xp_, np agents) of `mask`, both in ascending score.
+void Decider::Impl::split_by_score(const std::uint8_t* mask, int& m, int& np) noexcept {
   int* u = list_u_.data();
   m = 0;
   np = 0;
-  for (int r = n - 1; r >= 0; --r) {
+  for (int r = n_ - 1; r >= 0; --r) {
     if (mask[order_[r]]) xp_[np++] = order_[r];
     else u[m++] = order_[r];
   }
+}
+
+/// The setup of the exchange search, at the shift B was loaded at (load_inverse): U and P of `mask` (split_by_score),
+/// the LDL^T of A = G_UU = I - C B_UU (positive definite, the prefix-sharing factor_unpinned), the diagonal of
+/// A^{-1} (xgd_) and, per pinned agent a (column i of P), y = L^{-1} e_a, w = A^{-1} e_a (xy_, xw_; e_a = G_Ua over
+/// U's positions) and Z_aa = G_aa - e_a^T A^{-1} e_a (xq_). O(|U|^3 + |P| |U|^2), the inner loops over contiguous
+/// rows. False when A is not positive definite within rounding.
+bool Decider::Impl::exchange_setup(const std::uint8_t* mask, int& m, int& np) noexcept {
+  const int n = n_;
+  const double c = model_->decision().pinning_gain;
+  const double* b = bcur_;
+  const int* u = list_u_.data();
+  split_by_score(mask, m, np);
+  if (factor_unpinned(u, m) != m) return false;
   const double* lf = sfac_.data();
-  double* piv = spiv_.data();
-  if (negatives == 0) {
-    if (factor_unpinned(u, m) != m) return false;
-  } else {
-    // The same rows as factor_unpinned, accepting negative pivots; the prefix cache is dropped.
-    fac_len_ = 0;
-    fac_fail_ = false;
-    int neg = 0;
-    for (int k = 0; k < m; ++k) {
-      const double dk = factor_row(u, k);
-      if (!(std::abs(dk) > 1e-12) || !std::isfinite(dk)) return false;
-      neg += dk < 0.0;
-      piv[k] = 1.0 / dk;
-    }
-    if (neg != negatives) return false;
-  }
+  const double* piv = spiv_.data();
   // X = L^{-1} row by row (row k = e_k - sum_{j<k} L_kj X_j), diag(A^{-1})_p = sum_{k >= p} X_kp^2 / D_k.
   double* gd = xgd_.data();
   for (int p = 0; p < m; ++p) gd[p] = 0.0;
@@ -825,7 +821,7 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
   bool changed = false;
   while (count > lower && budget > 0) {
     int m = 0, np = 0;
-    if (!exchange_setup(mask, 0, m, np)) break;  // S fails within rounding: left to the certificate
+    if (!exchange_setup(mask, m, np)) break;  // S fails within rounding: left to the certificate
     const double* piv = spiv_.data();
     bool moved = false;
     for (int i = 0; i < np && !moved; ++i)
@@ -867,32 +863,38 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
   return changed;
 }
 
-/// Swap moves for the rate at a fixed cardinality: S (mask) with lambda_min lambda_ (uncertified), B loaded at
-/// s = lambda_ (1 + 1e-12): S itself fails there, so A = G_UU(s) has one negative eigenvalue when lambda_min is
-/// simple; for a pinned a with Z_aa > 0, H = G_{U+a} has exactly one as well, and S - a + x passes at s (lambda_min
-/// > s) iff (H^{-1})_xx = (A^{-1})_xx + w_x^2 / Z_aa < 0: every swap of the set at once. The swap with the most
-/// negative (H^{-1})_xx is made and lambda_ recomputed (inverse iteration from s), at most options_.rate_swaps
-/// times, and not after a swap that gained less than options_.swap_min_gain (relative). True when S changed.
+/// Swap moves for the rate at a fixed cardinality: S (mask) with lambda_min lambda_ (uncertified), at the shift
+/// s = lambda_ (1 + 1e-12) where S itself fails, so A = L + C Psi_S - s I has one negative eigenvalue when lambda_min
+/// is simple; K = A^{-1} (swap_inverse). S - a + x is A + C (e_x e_x^T - e_a e_a^T); with Q the 2 x 2
+/// [[-1/C - K_xx, -K_xa], [-K_xa, 1/C - K_aa]], by inertia additivity (Haynsworth) it has as many negative
+/// eigenvalues as Q, so it passes at s (lambda_min > s) iff Q is positive definite: 1/C - K_aa > 0 and
+/// K'_xx = K_xx + K_xa^2 / (1/C - K_aa) < -1/C, K' = (A - C e_a e_a^T)^{-1} (Sherman-Morrison). Every swap of the
+/// set at once, O(|S| (N - |S|)) after the O(N^3 / 2) inverse. The swap with the most negative K'_xx (pinned agents
+/// in ascending score, then unpinned, first of ties) is made and lambda_ recomputed (inverse iteration from s), at
+/// most options_.rate_swaps times, and not after a swap that gained less than options_.swap_min_gain (relative).
+/// True when S changed.
 bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
   const int n = n_;
   const double c = model_->decision().pinning_gain;
-  const int* u = list_u_.data();
+  int* u = list_u_.data();
+  const double* k_inv = kinv_.data();
   bool changed = false;
   for (int step = 0; step < options_.rate_swaps; ++step) {
     const double s = lambda_ + 1e-12 * std::max(1.0, lambda_);
-    if (!(s < c) || !load_inverse(s)) break;
+    if (!swap_inverse(mask, s)) break;
     int m = 0, np = 0;
-    if (!exchange_setup(mask, 1, m, np)) break;
+    split_by_score(mask, m, np);
     int pa = -1, px = -1;
-    double hmin = 0.0;
-    const double* wv = xw_.data();
+    double kmin = -1.0 / c;
     for (int i = 0; i < np; ++i) {
-      const double zaa = xq_[i];
-      if (!(zaa > 0.0)) continue;
+      const double* ka = k_inv + static_cast<std::size_t>(xp_[i]) * n;
+      const double den = 1.0 / c - ka[xp_[i]];
+      if (!(den > 0.0)) continue;
+      const double inv = 1.0 / den;
       for (int k = 0; k < m; ++k) {
-        const double wa = wv[k * np + i];
-        const double h = xgd_[k] + wa * wa / zaa;
-        if (h < hmin) hmin = h, pa = i, px = k;
+        const int x = u[k];
+        const double kx = k_inv[static_cast<std::size_t>(x) * n + x] + ka[x] * ka[x] * inv;
+        if (kx < kmin) kmin = kx, pa = i, px = k;
       }
     }
     if (pa < 0) break;
@@ -908,6 +910,22 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
     if (small) break;
   }
   return changed;
+}
+
+bool Decider::Impl::swap_inverse(const std::uint8_t* mask, double shift) noexcept {
+  // K = (L + C Psi_S - shift I)^{-1} with exactly one negative eigenvalue. A pivot at rounding level (N eps times
+  // the largest diagonal entry) carries no sign: refused.
+  const double c = model_->decision().pinning_gain;
+  double top = 1.0;
+  for (int i = 0; i < n_; ++i)
+    for (int j = 0; j <= i; ++j) {
+      const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
+      lapc_[ij] = lap_[ij] + (i == j && mask[i] ? c : 0.0);
+      if (i == j) top = std::max(top, std::abs(lapc_[ij] - shift));
+    }
+  const double floor = 4.0 * n_ * std::numeric_limits<double>::epsilon() * top;
+  if (n_ == 30) return dk::inverse_sym<30>(lapc_.data(), n_, shift, kinv_.data(), inv_work_.data(), 1, floor);
+  return dk::inverse_sym<0>(lapc_.data(), n_, shift, kinv_.data(), inv_work_.data(), 1, floor);
 }
 
 bool Decider::Impl::load_inverse(double shift) noexcept {

@@ -1,9 +1,11 @@
 // The dense kernels of detail/ldlt.hpp: the compile-time-size paths (NN > 0, which read column i from a contiguous
 // copy) against the run-time-size path bit for bit; the inverse (a symmetric sweep) against a Gauss-Jordan
-// elimination written out plainly and against the product with the matrix; the row-wise solve against ldlt_solve
-// and the residual.
+// elimination written out plainly and against the product with the matrix, and between eigenvalues against an
+// eigen-solver's inertia; the row-wise solve against ldlt_solve and the residual.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -110,6 +112,42 @@ void check_inverse(std::uint64_t seed) {
   }
 }
 
+// inverse_sym between eigenvalues: at a shift with q eigenvalues of A below it (an eigen-solver's count), the sweep
+// succeeds when asked for q negative pivots and for no other count, gives the run-time-size bits at the fixed size,
+// and (A - shift I) B = I to rounding relative to |B|; a floor above every pivot refuses it.
+template <int NN>
+void check_indefinite_inverse(std::uint64_t seed) {
+  const int n = NN;
+  const std::vector<double> a = pinned_laplacian(n, seed);
+  Eigen::MatrixXd m(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) m(i, j) = a[i * n + j];
+  const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m, Eigen::EigenvaluesOnly).eigenvalues();
+  for (int q = 0; q <= 3; ++q) {
+    const double shift = q == 0 ? ev(0) - 0.5 : 0.5 * (ev(q - 1) + ev(q));
+    if (q > 0 && !(ev(q) - ev(q - 1) > 1e-6)) continue;  // no room between a repeated pair
+    std::vector<double> b0(a.size()), b1(a.size()), work(n);
+    for (const int wrong : {q - 1, q + 1}) {
+      if (wrong >= 0) {
+        EXPECT_FALSE(detail::inverse_sym<NN>(a.data(), n, shift, b1.data(), work.data(), wrong, 0.0));
+      }
+    }
+    EXPECT_FALSE(detail::inverse_sym<NN>(a.data(), n, shift, b1.data(), work.data(), q, 1e300));
+    ASSERT_TRUE(detail::inverse_sym<0>(a.data(), n, shift, b0.data(), work.data(), q, 0.0)) << "q " << q;
+    ASSERT_TRUE(detail::inverse_sym<NN>(a.data(), n, shift, b1.data(), work.data(), q, 0.0)) << "q " << q;
+    EXPECT_TRUE(same_bits(b0, b1)) << "q " << q;
+    double scale = 0.0;
+    for (const double v : b1) scale = std::max(scale, std::abs(v));
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        EXPECT_EQ(b1[i * n + j], b1[j * n + i]) << i << ", " << j;
+        double s = 0.0;
+        for (int l = 0; l < n; ++l) s += (a[i * n + l] - (i == l ? shift : 0.0)) * b1[l * n + j];
+        EXPECT_NEAR(s, i == j ? 1.0 : 0.0, 1e-12 * std::max(1.0, scale)) << "q " << q << ": " << i << ", " << j;
+      }
+  }
+}
+
 // ldlt_solve_by_rows: the run-time and compile-time sizes give the same bits, the result is ldlt_solve's to
 // rounding and solves (A - shift I) y = x.
 template <int NN>
@@ -148,6 +186,13 @@ TEST(DenseKernels, InverseIsExactlySymmetricAndGaussJordansToRounding) {
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     check_inverse<10>(seed);
     check_inverse<30>(200 + seed);
+  }
+}
+
+TEST(DenseKernels, IndefiniteInverseHasTheEigenSolversInertia) {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    check_indefinite_inverse<10>(400 + seed);
+    check_indefinite_inverse<30>(500 + seed);
   }
 }
 

@@ -250,24 +250,27 @@ inline double inverse_iteration(const double* a, int n_runtime, double lower, bo
 /// H_ij -= H_ik H_jk / d (i, j != k), H_ik = H_ik / d, H_kk = -1 / d, so that with the pivots K swept
 /// H = [[-A_KK^{-1}, A_KK^{-1} A_KR], [A_RK A_KK^{-1}, A_RR - A_RK A_KK^{-1} A_KR]] and, all swept, H = -B.
 /// N^3 / 2 multiply-adds on contiguous row prefixes; a row whose H_ik is zero (most of them while the Laplacian's
-/// fill is low) is skipped. The pivots are those of the LDL^T factorisation, so A - shift I is positive definite iff
-/// all are positive; false at the first that is not. `work`: N scratch.
+/// fill is low) is skipped. The pivots are those of the LDL^T factorisation, so by Sylvester's law of inertia
+/// A - shift I has as many negative eigenvalues as negative pivots. True iff exactly `negatives` pivots are negative
+/// and every pivot exceeds `floor` in magnitude (false at the first that breaks this). `work`: N scratch.
 template <int NN = 0>
-inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b, double* work) noexcept {
+inline bool inverse_sym(const double* a, int n_runtime, double shift, double* b, double* work, int negatives,
+                        double floor) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < i; ++j) b[i * n + j] = a[i * n + j];
     b[i * n + i] = a[i * n + i] - shift;
   }
+  int seen = 0;
   double* s = work;  // s_j = H_jk / d, with s_k = 0 so that the row updates leave column k alone
   for (int k = 0; k < n; ++k) {
     const double d = b[k * n + k];
-    if (!(d > 0.0)) return false;
+    if (!(std::abs(d) > floor) || (d < 0.0 && ++seen > negatives)) return false;
     const double inv = 1.0 / d;
     for (int j = 0; j < k; ++j) s[j] = b[k * n + j] * inv;
     s[k] = 0.0;
     for (int j = k + 1; j < n; ++j) s[j] = b[j * n + k] * inv;
-    // Row k is skipped (rewritten below); m = H_ik is read before row i changes.
+    // Row k itself is rewritten below; m = H_ik is read before row i changes.
     for (int i = 0; i < n; ++i) {
       if (i == k) continue;
       double* bi = b + i * n;
@@ -279,11 +282,18 @@ inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b,
     for (int j = k + 1; j < n; ++j) b[j * n + k] = s[j];
     b[k * n + k] = -inv;
   }
+  if (seen != negatives) return false;
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < i; ++j) b[j * n + i] = b[i * n + j] = -b[i * n + j];
     b[i * n + i] = -b[i * n + i];
   }
   return true;
+}
+
+/// inverse_sym() of a positive definite A - shift I: false unless every pivot is positive.
+template <int NN = 0>
+inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b, double* work) noexcept {
+  return inverse_sym<NN>(a, n_runtime, shift, b, work, 0, 0.0);
 }
 
 }  // namespace pdma::pinning::detail
