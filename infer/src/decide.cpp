@@ -104,10 +104,9 @@ class Decider::Impl {
   bool add_drop(Decision& out, int& count) noexcept;
   bool add_drop_schur(Decision& out, int& count) noexcept;
   void split_by_score(const std::uint8_t* mask, int& m, int& np) noexcept;
-  bool exchange_setup(const std::uint8_t* mask, int& m, int& np) noexcept;
   bool exchange_search(std::uint8_t* mask, int& count, int lower) noexcept;
   bool swap_search(std::uint8_t* mask) noexcept;
-  bool swap_inverse(const std::uint8_t* mask, double shift) noexcept;
+  bool mask_inverse(const std::uint8_t* mask, double shift, int negatives) noexcept;
   bool load_inverse(double shift) noexcept;
   bool load_inverse_at(double shift, double* out) noexcept;
   int factor_unpinned(const int* d, int m) noexcept;
@@ -168,10 +167,10 @@ class Decider::Impl {
   // feasible at s iff I - C B_UU is positive definite, U the unpinned agents (Haynsworth inertia additivity), a
   // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
   // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
-  // pivots' inverses in `spiv_`). `lapc_` (L + C I, or L + C Psi_S for swap_inverse) and `inv_work_` (N) are the
+  // pivots' inverses in `spiv_`). `lapc_` (L + C I, or L + C Psi_S for mask_inverse) and `inv_work_` (N) are the
   // inverses' input and scratch.
   std::vector<double> lapc_, inv_work_, binv_, binv2_, sfac_, swk_, spiv_;
-  std::vector<double> kinv_;  // (L + C Psi_S - s I)^{-1} of the swap search (swap_inverse)
+  std::vector<double> kinv_;  // (L + C Psi_S - s I)^{-1} of the exchange and swap searches (mask_inverse)
   std::vector<int> fac_u_, list_u_;
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
@@ -183,11 +182,9 @@ class Decider::Impl {
   bool inv_loaded_[2] = {false, false};
   bool inv_ok_[2] = {false, false};
   double inv_at_[2] = {0.0, 0.0};
-  // Exchange search (exchange_setup): Y = L^{-1} E and W = G_UU^{-1} E, E_ki = G_{u_k a_i} for the
-  // pinned agents a_i (|U| x |P|, row k at k |P|), X = L^{-1} (rows of N), the diagonal of G_UU^{-1}, Z_aa per
-  // pinned agent; the pinned agents in ascending score (xp_, the unpinned in list_u_: split_by_score, which the
-  // swap search shares).
-  std::vector<double> xy_, xw_, xl_, xgd_, xq_;
+  // Exchange search: K_xx over the unpinned agents U (xgd_) and K_xa per pinned agent a (xw_, row a: over U); the
+  // pinned agents in ascending score (xp_; the unpinned in list_u_: split_by_score, shared with the swap search).
+  std::vector<double> xw_, xgd_;
   std::vector<int> xp_;
   std::vector<std::uint32_t> comp_ranks_;  // per component: the window bits of its agents
   std::vector<std::uint8_t> comp_fixed_;   // per component: pinned below the window
@@ -371,11 +368,8 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   swk_.assign(amat_.size(), 0.0);
   spiv_.assign(n_, 0.0);
   fac_u_.assign(n_, -1);
-  xy_.assign(amat_.size(), 0.0);
-  xl_.assign(amat_.size(), 0.0);
   xw_.assign(amat_.size(), 0.0);
   xgd_.assign(n_, 0.0);
-  xq_.assign(n_, 0.0);
   xp_.assign(n_, 0);
   list_u_.assign(n_ + 1, 0);
   // Candidate subsets of the top-ranked agents, per cardinality, by rank sum (ties: the smaller bit pattern).
@@ -555,7 +549,6 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
     int lower = component_bound();  // with the Weyl count once an exchange search needs it
     if constexpr (Tests::schur) {
       if (options_.exchange_pairs > 0 && n_ > kSchurAddDropAgents && count > component_bound()) {
-        if (!tests.begin_cardinality()) return false;
         lower = std::max(lower, eigenvalues_below(lap_.data(), n_, shift_, chol_.data()));
         if (exchange_search(mask, count, lower)) {
           out.repaired = true;
@@ -607,12 +600,10 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
       if (swaps && have_lambda_ && std::isfinite(lambda_) && swap_search(mask)) {
         out.repaired = true;
         searched = true;
-        // A larger lambda_min leaves slack at mu*: drops and exchanges again (B at mu* is still loaded), else the
-        // drop pass.
+        // A larger lambda_min leaves slack at mu*: drops and exchanges again, else the drop pass.
         bool smaller = false;
         if (count > lower)
-          smaller = options_.exchange_pairs > 0 ? load_inverse(shift_) && exchange_search(mask, count, lower)
-                                                : drop_pass(mask, count);
+          smaller = options_.exchange_pairs > 0 ? exchange_search(mask, count, lower) : drop_pass(mask, count);
         if (smaller) have_lambda_ = false;  // lambda recomputed in finish()
       }
     }
@@ -739,113 +730,59 @@ void Decider::Impl::split_by_score(const std::uint8_t* mask, int& m, int& np) no
   }
 }
 
-/// The setup of the exchange search, at the shift B was loaded at (load_inverse): U and P of `mask` (split_by_score),
-/// the LDL^T of A = G_UU = I - C B_UU (positive definite, the prefix-sharing factor_unpinned), the diagonal of
-/// A^{-1} (xgd_) and, per pinned agent a (column i of P), y = L^{-1} e_a, w = A^{-1} e_a (xy_, xw_; e_a = G_Ua over
-/// U's positions) and Z_aa = G_aa - e_a^T A^{-1} e_a (xq_). O(|U|^3 + |P| |U|^2), the inner loops over contiguous
-/// rows. False when A is not positive definite within rounding.
-bool Decider::Impl::exchange_setup(const std::uint8_t* mask, int& m, int& np) noexcept {
-  const int n = n_;
-  const double c = model_->decision().pinning_gain;
-  const double* b = bcur_;
-  const int* u = list_u_.data();
-  split_by_score(mask, m, np);
-  if (factor_unpinned(u, m) != m) return false;
-  const double* lf = sfac_.data();
-  const double* piv = spiv_.data();
-  // X = L^{-1} row by row (row k = e_k - sum_{j<k} L_kj X_j), diag(A^{-1})_p = sum_{k >= p} X_kp^2 / D_k.
-  double* gd = xgd_.data();
-  for (int p = 0; p < m; ++p) gd[p] = 0.0;
-  for (int k = 0; k < m; ++k) {
-    double* xk = xl_.data() + static_cast<std::size_t>(k) * n;
-    const double* lk = lf + static_cast<std::size_t>(k) * n;
-    for (int p = 0; p < k; ++p) xk[p] = 0.0;
-    xk[k] = 1.0;
-    for (int j = 0; j < k; ++j) {
-      const double l = lk[j];
-      const double* xj = xl_.data() + static_cast<std::size_t>(j) * n;
-      for (int p = 0; p <= j; ++p) xk[p] -= l * xj[p];
-    }
-    const double pk = piv[k];
-    for (int p = 0; p <= k; ++p) gd[p] += xk[p] * xk[p] * pk;
-  }
-  // All pinned agents at once (row k of Y and W holds position k for every agent): Y = L^{-1} E, E_ki = G_{u_k a_i},
-  // q_i = sum_k Y_ki^2 / D_k, W = L^{-T} D^{-1} Y = A^{-1} E (back substitution by rows of L).
-  double* yv = xy_.data();
-  double* wv = xw_.data();
-  for (int i = 0; i < np; ++i) xq_[i] = 0.0;
-  for (int k = 0; k < m; ++k) {
-    double* yk = yv + static_cast<std::size_t>(k) * np;
-    const double* brow = b + static_cast<std::size_t>(u[k]) * n;
-    for (int i = 0; i < np; ++i) yk[i] = -c * brow[xp_[i]];
-    const double* lk = lf + static_cast<std::size_t>(k) * n;
-    for (int j = 0; j < k; ++j) {
-      const double l = lk[j];
-      const double* yj = yv + static_cast<std::size_t>(j) * np;
-      for (int i = 0; i < np; ++i) yk[i] -= l * yj[i];
-    }
-    const double pk = piv[k];
-    double* wk = wv + static_cast<std::size_t>(k) * np;
-    for (int i = 0; i < np; ++i) {
-      xq_[i] += yk[i] * yk[i] * pk;
-      wk[i] = yk[i] * pk;
-    }
-  }
-  for (int j = m - 1; j > 0; --j) {
-    const double* wj = wv + static_cast<std::size_t>(j) * np;
-    const double* lj = lf + static_cast<std::size_t>(j) * n;
-    for (int k = 0; k < j; ++k) {
-      const double l = lj[k];
-      double* wk = wv + static_cast<std::size_t>(k) * np;
-      for (int i = 0; i < np; ++i) wk[i] -= l * wj[i];
-    }
-  }
-  for (int i = 0; i < np; ++i) xq_[i] = 1.0 - c * b[static_cast<std::size_t>(xp_[i]) * n + xp_[i]] - xq_[i];
-  return true;
-}
-
-/// Exchange moves on a feasible set S (mask, `count` pins), B loaded at mu*: a pin dropped, or two pins a, b
-/// dropped and an unpinned agent x pinned, while the result is feasible and above `lower`. With A = G_UU positive
-/// definite (S feasible) and Z = G_{ab} - [e_a e_b]^T A^{-1} [e_a e_b] (2 x 2), H = G_{U+a+b} has the inertia of A
-/// plus that of Z (Haynsworth). Z_aa > 0: S - a is feasible. det Z < 0 (one negative eigenvalue): S - a - b + x is
-/// feasible iff H with x deleted is positive definite iff (H^{-1})_xx = (A^{-1})_xx + w_x^T Z^{-1} w_x < 0,
-/// w_x = (A^{-1} e_a, A^{-1} e_b) at x: every x at once, O(|U|) per pair. Pairs in ascending score of a then b, at
-/// most options_.exchange_pairs examined; x is the one with the most negative (H^{-1})_xx. Verdicts up to rounding:
-/// the caller certifies the result. True when S changed.
+/// Exchange moves on a feasible set S (mask, `count` pins): a pin dropped, or two pins a, b dropped and an unpinned
+/// agent x pinned, while the result is feasible and above `lower`. K = (L + C Psi_S - mu* I)^{-1} (positive definite:
+/// S feasible; mask_inverse, again after each move). S - a is A - C e_a e_a^T: feasible iff 1/C - K_aa > 0
+/// (Sherman-Morrison; inertia additivity). S - a - b has K' = K + K V Z^{-1} V^T K, V = [e_a e_b],
+/// Z = 1/C I - V^T K V (2 x 2), and the inertia of A plus that of -Z; when det Z < 0 (one negative eigenvalue: S - a
+/// - b misses mu* by one eigenvalue) S - a - b + x is feasible iff 1/C + K'_xx < 0, K'_xx = K_xx + k_x^T Z^{-1} k_x,
+/// k_x = (K_xa, K_xb): every x at once, O(N - |S|) per pair. Pairs in ascending score of a then b, at most
+/// options_.exchange_pairs examined; x is the one with the most negative K'_xx. Verdicts up to rounding: the caller
+/// certifies the result. True when S changed.
 bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) noexcept {
   const int n = n_;
-  const double c = model_->decision().pinning_gain;
-  const double* b = bcur_;
+  const double ic = 1.0 / model_->decision().pinning_gain;
   const int* u = list_u_.data();
+  const double* k_inv = kinv_.data();
+  double* kd = xgd_.data();
+  double* kw = xw_.data();
   long long budget = options_.exchange_pairs;
   bool changed = false;
   while (count > lower && budget > 0) {
+    if (!mask_inverse(mask, shift_, 0)) break;  // S fails within rounding: left to the certificate
     int m = 0, np = 0;
-    if (!exchange_setup(mask, m, np)) break;  // S fails within rounding: left to the certificate
-    const double* piv = spiv_.data();
+    split_by_score(mask, m, np);
+    // K_xx over U and K_xa (row i: pinned agent i, over U), contiguous for the pair loop.
+    for (int k = 0; k < m; ++k) kd[k] = k_inv[static_cast<std::size_t>(u[k]) * n + u[k]];
+    for (int i = 0; i < np; ++i) {
+      const double* ka = k_inv + static_cast<std::size_t>(xp_[i]) * n;
+      for (int k = 0; k < m; ++k) kw[i * m + k] = ka[u[k]];
+    }
     bool moved = false;
-    for (int i = 0; i < np && !moved; ++i)
-      if (xq_[i] > 0.0) {  // a single drop
-        mask[xp_[i]] = 0;
+    for (int i = 0; i < np && !moved; ++i) {
+      const int a = xp_[i];
+      if (ic - k_inv[static_cast<std::size_t>(a) * n + a] > 0.0) {  // a single drop
+        mask[a] = 0;
         --count;
         moved = true;
       }
-    const double* yv = xy_.data();
-    const double* wv = xw_.data();
+    }
     for (int i = 0; i < np && !moved && budget > 0 && count - 1 >= lower; ++i) {
+      const double* ka = k_inv + static_cast<std::size_t>(xp_[i]) * n;
+      const double zaa = ic - ka[xp_[i]];
+      const double* wa = kw + i * m;
       for (int j = i + 1; j < np && !moved && budget > 0; ++j) {
         --budget;
-        double zab = -c * b[static_cast<std::size_t>(xp_[i]) * n + xp_[j]];
-        for (int k = 0; k < m; ++k) zab -= yv[k * np + i] * yv[k * np + j] * piv[k];
-        const double zaa = xq_[i], zbb = xq_[j];
-        const double det = zaa * zbb - zab * zab;
+        const double kab = ka[xp_[j]];
+        const double zbb = ic - k_inv[static_cast<std::size_t>(xp_[j]) * n + xp_[j]];
+        const double det = zaa * zbb - kab * kab;
         if (!(det < 0.0)) continue;  // two negative eigenvalues (or singular): no single pin repairs it
         const double inv = 1.0 / det;
+        const double* wb = kw + j * m;
         int pick = -1;
-        double hmin = 0.0;
+        double hmin = -ic;
         for (int k = m - 1; k >= 0; --k) {
-          const double wa = wv[k * np + i], wb = wv[k * np + j];
-          const double h = xgd_[k] + (zbb * wa * wa - 2.0 * zab * wa * wb + zaa * wb * wb) * inv;
+          const double h = kd[k] + (zbb * wa[k] * wa[k] + 2.0 * kab * wa[k] * wb[k] + zaa * wb[k] * wb[k]) * inv;
           if (h < hmin) hmin = h, pick = k;
         }
         if (pick >= 0) {
@@ -865,7 +802,7 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
 
 /// Swap moves for the rate at a fixed cardinality: S (mask) with lambda_min lambda_ (uncertified), at the shift
 /// s = lambda_ (1 + 1e-12) where S itself fails, so A = L + C Psi_S - s I has one negative eigenvalue when lambda_min
-/// is simple; K = A^{-1} (swap_inverse). S - a + x is A + C (e_x e_x^T - e_a e_a^T); with Q the 2 x 2
+/// is simple; K = A^{-1} (mask_inverse). S - a + x is A + C (e_x e_x^T - e_a e_a^T); with Q the 2 x 2
 /// [[-1/C - K_xx, -K_xa], [-K_xa, 1/C - K_aa]], by inertia additivity (Haynsworth) it has as many negative
 /// eigenvalues as Q, so it passes at s (lambda_min > s) iff Q is positive definite: 1/C - K_aa > 0 and
 /// K'_xx = K_xx + K_xa^2 / (1/C - K_aa) < -1/C, K' = (A - C e_a e_a^T)^{-1} (Sherman-Morrison). Every swap of the
@@ -881,7 +818,7 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
   bool changed = false;
   for (int step = 0; step < options_.rate_swaps; ++step) {
     const double s = lambda_ + 1e-12 * std::max(1.0, lambda_);
-    if (!swap_inverse(mask, s)) break;
+    if (!mask_inverse(mask, s, 1)) break;
     int m = 0, np = 0;
     split_by_score(mask, m, np);
     int pa = -1, px = -1;
@@ -912,9 +849,9 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
   return changed;
 }
 
-bool Decider::Impl::swap_inverse(const std::uint8_t* mask, double shift) noexcept {
-  // K = (L + C Psi_S - shift I)^{-1} with exactly one negative eigenvalue. A pivot at rounding level (N eps times
-  // the largest diagonal entry) carries no sign: refused.
+bool Decider::Impl::mask_inverse(const std::uint8_t* mask, double shift, int negatives) noexcept {
+  // K = (L + C Psi_S - shift I)^{-1} with exactly `negatives` negative eigenvalues. A pivot at rounding level (N eps
+  // times the largest diagonal entry) carries no sign: refused.
   const double c = model_->decision().pinning_gain;
   double top = 1.0;
   for (int i = 0; i < n_; ++i)
@@ -924,8 +861,9 @@ bool Decider::Impl::swap_inverse(const std::uint8_t* mask, double shift) noexcep
       if (i == j) top = std::max(top, std::abs(lapc_[ij] - shift));
     }
   const double floor = 4.0 * n_ * std::numeric_limits<double>::epsilon() * top;
-  if (n_ == 30) return dk::inverse_sym<30>(lapc_.data(), n_, shift, kinv_.data(), inv_work_.data(), 1, floor);
-  return dk::inverse_sym<0>(lapc_.data(), n_, shift, kinv_.data(), inv_work_.data(), 1, floor);
+  double* k = kinv_.data();
+  if (n_ == 30) return dk::inverse_sym<30>(lapc_.data(), n_, shift, k, inv_work_.data(), negatives, floor);
+  return dk::inverse_sym<0>(lapc_.data(), n_, shift, k, inv_work_.data(), negatives, floor);
 }
 
 bool Decider::Impl::load_inverse(double shift) noexcept {
