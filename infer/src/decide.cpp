@@ -167,7 +167,7 @@ class Decider::Impl {
   // feasible at s iff I - C B_UU is positive definite, U the unpinned agents (Haynsworth inertia additivity), a
   // |U| x |U| LDL^T instead of an N x N one. The LDL^T rows of the last tested U are kept: a U sharing a leading
   // run of agents with it reuses those rows (`fac_len_` valid rows of `fac_u_`, lower factor in `sfac_`, the
-  // pivots' inverses in `spiv_`). `lapc_` (L + C I, or L + C Psi_S for mask_inverse) and `inv_work_` (N) are the
+  // pivots' inverses in `spiv_`). `lapc_` (L + C I, or L + C Psi_S for mask_inverse) and `inv_work_` (2 N) are the
   // inverses' input and scratch.
   std::vector<double> lapc_, inv_work_, binv_, binv2_, sfac_, swk_, spiv_;
   std::vector<double> kinv_;  // (L + C Psi_S - s I)^{-1} of the exchange and swap searches (mask_inverse)
@@ -359,7 +359,7 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   comp_ranks_.assign(n_, 0u);
   comp_fixed_.assign(n_, 0);
   lapc_.assign(amat_.size(), 0.0);
-  inv_work_.assign(n_, 0.0);
+  inv_work_.assign(2 * static_cast<std::size_t>(n_), 0.0);
   binv_.assign(amat_.size(), 0.0);
   binv2_.assign(amat_.size(), 0.0);
   kinv_.assign(amat_.size(), 0.0);

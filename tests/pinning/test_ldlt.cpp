@@ -89,7 +89,7 @@ void check_inverse(std::uint64_t seed) {
   const int n = NN;
   const std::vector<double> a = pinned_laplacian(n, seed);
   for (const double shift : {-0.5, 0.05, 0.2, 1e3}) {
-    std::vector<double> ref, b0(a.size()), b1(a.size()), work(n);
+    std::vector<double> ref, b0(a.size()), b1(a.size()), work(2 * n);
     const bool ok = reference_inverse(a, n, shift, ref);
     ASSERT_EQ(detail::inverse_spd<0>(a.data(), n, shift, b0.data(), work.data()), ok) << "shift " << shift;
     ASSERT_EQ(detail::inverse_spd<NN>(a.data(), n, shift, b1.data(), work.data()), ok) << "shift " << shift;
@@ -126,7 +126,7 @@ void check_indefinite_inverse(std::uint64_t seed) {
   for (int q = 0; q <= 3; ++q) {
     const double shift = q == 0 ? ev(0) - 0.5 : 0.5 * (ev(q - 1) + ev(q));
     if (q > 0 && !(ev(q) - ev(q - 1) > 1e-6)) continue;  // no room between a repeated pair
-    std::vector<double> b0(a.size()), b1(a.size()), work(n);
+    std::vector<double> b0(a.size()), b1(a.size()), work(2 * n);
     for (const int wrong : {q - 1, q + 1}) {
       if (wrong >= 0) {
         EXPECT_FALSE(detail::inverse_sym<NN>(a.data(), n, shift, b1.data(), work.data(), wrong, 0.0));

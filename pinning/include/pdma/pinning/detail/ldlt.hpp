@@ -246,13 +246,15 @@ inline double inverse_iteration(const double* a, int n_runtime, double lower, bo
 }
 
 /// B = (A - shift I)^{-1} (A symmetric, row-major, lower triangle read; full B written, exactly symmetric) by the
-/// symmetric sweep operator without pivoting, on the lower triangle of b: sweeping pivot k (d = H_kk) sets
-/// H_ij -= H_ik H_jk / d (i, j != k), H_ik = H_ik / d, H_kk = -1 / d, so that with the pivots K swept
-/// H = [[-A_KK^{-1}, A_KK^{-1} A_KR], [A_RK A_KK^{-1}, A_RR - A_RK A_KK^{-1} A_KR]] and, all swept, H = -B.
-/// N^3 / 2 multiply-adds on contiguous row prefixes; a row whose H_ik is zero (most of them while the Laplacian's
-/// fill is low) is skipped. The pivots are those of the LDL^T factorisation, so by Sylvester's law of inertia
-/// A - shift I has as many negative eigenvalues as negative pivots. True iff exactly `negatives` pivots are negative
-/// and every pivot exceeds `floor` in magnitude (false at the first that breaks this). `work`: N scratch.
+/// symmetric sweep operator without pivoting, on the lower triangle of b: sweeping a block K of pivots (P = H_KK)
+/// sets H_ij -= H_iK P^{-1} H_Kj (i, j not in K), H_iK = H_iK P^{-1}, H_KK = -P^{-1}, so that with the pivots K
+/// swept H = [[-A_KK^{-1}, A_KK^{-1} A_KR], [A_RK A_KK^{-1}, A_RR - A_RK A_KK^{-1} A_KR]] and, all swept, H = -B.
+/// The pivots go two at a time (P^{-1} from the 2 x 2 block's LDL^T), so each row is updated once per pair by two
+/// multiply-adds per entry: N^3 / 2 multiply-adds on contiguous row prefixes in N^2 / 4 row passes; a row whose
+/// H_iK is zero (most of them while the Laplacian's fill is low) is skipped. The pivots of the 2 x 2 LDL^T are those
+/// of A's, so by Sylvester's law of inertia A - shift I has as many negative eigenvalues as negative pivots. True
+/// iff exactly `negatives` pivots are negative and every pivot exceeds `floor` in magnitude (false at the first that
+/// breaks this). `work`: 2 N scratch.
 template <int NN = 0>
 inline bool inverse_sym(const double* a, int n_runtime, double shift, double* b, double* work, int negatives,
                         double floor) noexcept {
@@ -262,24 +264,53 @@ inline bool inverse_sym(const double* a, int n_runtime, double shift, double* b,
     b[i * n + i] = a[i * n + i] - shift;
   }
   int seen = 0;
-  double* s = work;  // s_j = H_jk / d, with s_k = 0 so that the row updates leave column k alone
-  for (int k = 0; k < n; ++k) {
-    const double d = b[k * n + k];
-    if (!(std::abs(d) > floor) || (d < 0.0 && ++seen > negatives)) return false;
-    const double inv = 1.0 / d;
-    for (int j = 0; j < k; ++j) s[j] = b[k * n + j] * inv;
-    s[k] = 0.0;
-    for (int j = k + 1; j < n; ++j) s[j] = b[j * n + k] * inv;
-    // Row k itself is rewritten below; m = H_ik is read before row i changes.
-    for (int i = 0; i < n; ++i) {
-      if (i == k) continue;
-      double* bi = b + i * n;
-      const double m = i < k ? b[k * n + i] : bi[k];
-      if (m == 0.0) continue;
-      for (int j = 0; j <= i; ++j) bi[j] -= m * s[j];
+  const auto pivot_ok = [&](double d) { return std::abs(d) > floor && !(d < 0.0 && ++seen > negatives); };
+  // t1_j, t2_j: row j of H_jK P^{-1} (zero at K, so that the row updates leave columns K alone).
+  double* t1 = work;
+  double* t2 = work + n;
+  const auto h = [&](int i, int j) { return i >= j ? b[i * n + j] : b[j * n + i]; };
+  int k = 0;
+  for (; k + 1 < n; k += 2) {
+    const int l = k + 1;
+    const double d1 = b[k * n + k];
+    if (!pivot_ok(d1)) return false;
+    const double inv1 = 1.0 / d1;
+    const double r = b[l * n + k] * inv1;
+    const double d2 = b[l * n + l] - r * b[l * n + k];
+    if (!pivot_ok(d2)) return false;
+    const double q11 = 1.0 / d2, q01 = -r * q11, q00 = inv1 + r * r * q11;  // P^{-1}
+    for (int j = 0; j < n; ++j) {
+      const double hk = h(j, k), hl = h(j, l);
+      t1[j] = q00 * hk + q01 * hl;
+      t2[j] = q01 * hk + q11 * hl;
     }
-    for (int j = 0; j < k; ++j) b[k * n + j] = s[j];
-    for (int j = k + 1; j < n; ++j) b[j * n + k] = s[j];
+    t1[k] = t1[l] = t2[k] = t2[l] = 0.0;
+    // Rows k and l are rewritten below; m1 = H_ik, m2 = H_il are read before row i changes.
+    for (int i = 0; i < n; ++i) {
+      if (i == k || i == l) continue;
+      double* bi = b + i * n;
+      const double m1 = h(i, k), m2 = h(i, l);
+      if (m1 == 0.0 && m2 == 0.0) continue;
+      for (int j = 0; j <= i; ++j) bi[j] -= m1 * t1[j] + m2 * t2[j];
+    }
+    for (int j = 0; j < k; ++j) b[k * n + j] = t1[j], b[l * n + j] = t2[j];
+    for (int j = l + 1; j < n; ++j) b[j * n + k] = t1[j], b[j * n + l] = t2[j];
+    b[k * n + k] = -q00;
+    b[l * n + k] = -q01;
+    b[l * n + l] = -q11;
+  }
+  if (k < n) {  // odd N: the last pivot alone
+    const double d = b[k * n + k];
+    if (!pivot_ok(d)) return false;
+    const double inv = 1.0 / d;
+    for (int j = 0; j < k; ++j) t1[j] = b[k * n + j] * inv;
+    for (int i = 0; i < k; ++i) {
+      double* bi = b + i * n;
+      const double m = b[k * n + i];
+      if (m == 0.0) continue;
+      for (int j = 0; j <= i; ++j) bi[j] -= m * t1[j];
+    }
+    for (int j = 0; j < k; ++j) b[k * n + j] = t1[j];
     b[k * n + k] = -inv;
   }
   if (seen != negatives) return false;
