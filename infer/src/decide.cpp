@@ -107,6 +107,7 @@ class Decider::Impl {
   bool exchange_search(std::uint8_t* mask, int& count, int lower) noexcept;
   bool swap_search(std::uint8_t* mask) noexcept;
   bool mask_inverse(const std::uint8_t* mask, double shift, int negatives) noexcept;
+  double lambda_from_k0(const std::uint8_t* mask) noexcept;
   bool load_inverse(double shift) noexcept;
   bool load_inverse_at(double shift, double* out) noexcept;
   int factor_unpinned(const int* d, int m) noexcept;
@@ -171,6 +172,7 @@ class Decider::Impl {
   // inverses' input and scratch.
   std::vector<double> lapc_, inv_work_, binv_, binv2_, sfac_, swk_, spiv_;
   std::vector<double> kinv_;  // (L + C Psi_S - s I)^{-1} of the exchange and swap searches (mask_inverse)
+  bool k0_current_ = false;   // kinv_ is K at mu* for the current set (the exchange search ended without a move)
   std::vector<int> fac_u_, list_u_;
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
@@ -429,6 +431,7 @@ void Decider::Impl::check_vector(const float* v) const {
 }
 
 void Decider::Impl::load_laplacian(const float* v) {
+  k0_current_ = false;
   int idx = 0;
   for (int i = 0; i < n_; ++i)
     for (int j = i; j < n_; ++j, ++idx) {
@@ -558,7 +561,8 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
     }
     const bool swaps = Tests::schur && options_.rate_swaps > 0 && n_ > kSchurAddDropAgents;
     if ((*options_.rate_candidates > 0 || swaps) && count < n_) {
-      lambda_ = lambda_min_from(mask, shift_, false);
+      lambda_ = k0_current_ ? lambda_from_k0(mask) : std::numeric_limits<double>::quiet_NaN();
+      if (!std::isfinite(lambda_)) lambda_ = lambda_min_from(mask, shift_, false);
       have_lambda_ = true;
       lambda_certified_ = false;
       for (int i = 0; i < n_; ++i) best_[i] = mask[i];
@@ -750,6 +754,7 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
   bool changed = false;
   while (count > lower && budget > 0) {
     if (!mask_inverse(mask, shift_, 0)) break;  // S fails within rounding: left to the certificate
+    k0_current_ = true;
     int m = 0, np = 0;
     split_by_score(mask, m, np);
     // K_xx over U and K_xa (row i: pinned agent i, over U), contiguous for the pair loop.
@@ -795,6 +800,7 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
       }
     }
     if (!moved) break;
+    k0_current_ = false;
     changed = true;
   }
   return changed;
@@ -849,7 +855,58 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
   return changed;
 }
 
+/// lambda_min of S (mask) while kinv_ holds K = (L + C Psi_S - mu* I)^{-1} (k0_current_: the exchange search's last
+/// inverse, positive definite): inverse iteration with K itself, one N x N product per step and no factorisation,
+/// from lambda_min_from's start vector. Steps end at the residual of lambda_min_from (1e-6 max(1, rq)); the
+/// value returned is the Rayleigh quotient u^T (L + C Psi_S) u of the last iterate (>= lambda_min, within ~r^2 / gap
+/// of it). NaN after 40 steps (slow convergence: lambda_min far above mu* next to the second eigenvalue).
+double Decider::Impl::lambda_from_k0(const std::uint8_t* mask) noexcept {
+  const int n = n_;
+  const double c = model_->decision().pinning_gain;
+  const double* k_inv = kinv_.data();
+  double* u = vec_u_.data();
+  double* w = vec_w_.data();
+  dk::iteration_start(n, u);
+  for (int it = 0; it < 40; ++it) {
+    double ww = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double* ki = k_inv + static_cast<std::size_t>(i) * n;
+      double z = 0.0;
+      for (int j = 0; j < n; ++j) z += ki[j] * u[j];
+      w[i] = z;
+      ww += z * z;
+    }
+    const double wn = std::sqrt(ww);
+    if (!(wn > 0.0) || !std::isfinite(wn)) break;
+    const double inv = 1.0 / wn;
+    double dot = 0.0;
+    for (int i = 0; i < n; ++i) {
+      w[i] *= inv;
+      dot += w[i] * u[i];
+    }
+    double rr = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double e = u[i] - dot * w[i];
+      rr += e * e;
+      u[i] = w[i];
+    }
+    const double rq = shift_ + dot * inv;  // (A - shift I) w = u before the scaling, so A w~ = shift w~ + u / |w|
+    if (std::sqrt(rr) * inv <= 1e-6 * std::max(1.0, std::abs(rq))) {
+      double q = 0.0;
+      for (int i = 0; i < n; ++i) {
+        const double* li = lap_.data() + static_cast<std::size_t>(i) * n;
+        double y = mask[i] ? c * u[i] : 0.0;
+        for (int j = 0; j < n; ++j) y += li[j] * u[j];
+        q += u[i] * y;
+      }
+      return q;
+    }
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 bool Decider::Impl::mask_inverse(const std::uint8_t* mask, double shift, int negatives) noexcept {
+  k0_current_ = false;
   // K = (L + C Psi_S - shift I)^{-1} with exactly `negatives` negative eigenvalues. A pivot at rounding level (N eps
   // times the largest diagonal entry) carries no sign: refused.
   const double c = model_->decision().pinning_gain;

@@ -179,6 +179,18 @@ inline void ldlt_solve_by_rows(const double* f, int n_runtime, const double* x, 
   }
 }
 
+/// The start vector of the inverse iterations, unit length: a fixed vector with no special symmetry (a Laplacian's
+/// eigenvectors are often sign patterns) and every entry positive (so every connected component has weight in it).
+inline void iteration_start(int n, double* u) noexcept {
+  double norm = 0.0;
+  for (int i = 0; i < n; ++i) {
+    u[i] = 1.0 + 0.618034 * static_cast<double>((i * 7) % 11) / 11.0;
+    norm += u[i] * u[i];
+  }
+  norm = 1.0 / std::sqrt(norm);
+  for (int i = 0; i < n; ++i) u[i] *= norm;
+}
+
 /// lambda_min of A (symmetric, row-major, lower triangle read; A - lower I positive definite) by shifted inverse
 /// iteration: each step solves (A - sigma I) w = u, u <- w / |w|; the Rayleigh quotient rq (>= lambda_min) and the
 /// residual r = |A u - rq u| follow from the solve without a product with A (A u = sigma u + u_prev / |w|), and
@@ -195,14 +207,7 @@ inline double inverse_iteration(const double* a, int n_runtime, double lower, bo
   const int n = NN > 0 ? NN : n_runtime;
   double sigma = lower;
   if (ldlt_factor<NN>(a, n, sigma, fa) < 0) return std::numeric_limits<double>::quiet_NaN();
-  // Start: a fixed vector with no special symmetry (a Laplacian's eigenvectors are often sign patterns).
-  double norm = 0.0;
-  for (int i = 0; i < n; ++i) {
-    u[i] = 1.0 + 0.618034 * static_cast<double>((i * 7) % 11) / 11.0;
-    norm += u[i] * u[i];
-  }
-  norm = 1.0 / std::sqrt(norm);
-  for (int i = 0; i < n; ++i) u[i] *= norm;
+  iteration_start(n, u);
   double prev_r = std::numeric_limits<double>::infinity();
   for (int it = 0; it < 60; ++it) {
     ldlt_solve_by_rows<NN>(fa, n, u, w);
