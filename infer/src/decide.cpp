@@ -736,13 +736,13 @@ void Decider::Impl::split_by_score(const std::uint8_t* mask, int& m, int& np) no
 
 /// Exchange moves on a feasible set S (mask, `count` pins): a pin dropped, or two pins a, b dropped and an unpinned
 /// agent x pinned, while the result is feasible and above `lower`. K = (L + C Psi_S - mu* I)^{-1} (positive definite:
-/// S feasible; mask_inverse, again after each move). S - a is A - C e_a e_a^T: feasible iff 1/C - K_aa > 0
-/// (Sherman-Morrison; inertia additivity). S - a - b has K' = K + K V Z^{-1} V^T K, V = [e_a e_b],
-/// Z = 1/C I - V^T K V (2 x 2), and the inertia of A plus that of -Z; when det Z < 0 (one negative eigenvalue: S - a
-/// - b misses mu* by one eigenvalue) S - a - b + x is feasible iff 1/C + K'_xx < 0, K'_xx = K_xx + k_x^T Z^{-1} k_x,
-/// k_x = (K_xa, K_xb): every x at once, O(N - |S|) per pair. Pairs in ascending score of a then b, at most
-/// options_.exchange_pairs examined; x is the one with the most negative K'_xx. Verdicts up to rounding: the caller
-/// certifies the result. True when S changed.
+/// S feasible; mask_inverse, again after each move), A = K^{-1}. By inertia additivity (Haynsworth), A - C V V^T has
+/// as many negative eigenvalues as Z = 1/C I - V^T K V: with V = e_a, S - a is feasible iff 1/C - K_aa > 0; with
+/// V = [e_a e_b] and det Z < 0 (one negative eigenvalue) S - a - b misses mu* by one eigenvalue, and pinning x
+/// repairs it iff 1/C + K'_xx < 0, K' = (A - C V V^T)^{-1} = K + K V Z^{-1} V^T K (Woodbury), so
+/// K'_xx = K_xx + k_x^T Z^{-1} k_x with k_x = (K_xa, K_xb): every x at once, O(N - |S|) per pair. Pairs in
+/// ascending score of a then b, at most options_.exchange_pairs examined; x is the one with the most negative K'_xx.
+/// Verdicts up to rounding: the caller certifies the result. True when S changed.
 bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) noexcept {
   const int n = n_;
   const double ic = 1.0 / model_->decision().pinning_gain;
@@ -868,30 +868,15 @@ double Decider::Impl::lambda_from_k0(const std::uint8_t* mask) noexcept {
   double* w = vec_w_.data();
   dk::iteration_start(n, u);
   for (int it = 0; it < 40; ++it) {
-    double ww = 0.0;
     for (int i = 0; i < n; ++i) {
       const double* ki = k_inv + static_cast<std::size_t>(i) * n;
       double z = 0.0;
       for (int j = 0; j < n; ++j) z += ki[j] * u[j];
       w[i] = z;
-      ww += z * z;
     }
-    const double wn = std::sqrt(ww);
-    if (!(wn > 0.0) || !std::isfinite(wn)) break;
-    const double inv = 1.0 / wn;
-    double dot = 0.0;
-    for (int i = 0; i < n; ++i) {
-      w[i] *= inv;
-      dot += w[i] * u[i];
-    }
-    double rr = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double e = u[i] - dot * w[i];
-      rr += e * e;
-      u[i] = w[i];
-    }
-    const double rq = shift_ + dot * inv;  // (A - shift I) w = u before the scaling, so A w~ = shift w~ + u / |w|
-    if (std::sqrt(rr) * inv <= 1e-6 * std::max(1.0, std::abs(rq))) {
+    double rq = 0.0, r = 0.0;
+    if (!dk::iteration_step(n, shift_, u, w, rq, r)) break;
+    if (r <= 1e-6 * std::max(1.0, std::abs(rq))) {
       double q = 0.0;
       for (int i = 0; i < n; ++i) {
         const double* li = lap_.data() + static_cast<std::size_t>(i) * n;

@@ -191,6 +191,31 @@ inline void iteration_start(int n, double* u) noexcept {
   for (int i = 0; i < n; ++i) u[i] *= norm;
 }
 
+/// One step of inverse iteration once w = (A - sigma I)^{-1} u (u of unit length): w / |w| becomes the next u, and
+/// since A w = sigma w + u / |w| for the normalised w, the Rayleigh quotient rq = sigma + (w . u) / |w| and the
+/// residual r = |u - (w . u) w| / |w| follow without a product with A. False when |w| is zero or not finite.
+inline bool iteration_step(int n, double sigma, double* u, double* w, double& rq, double& r) noexcept {
+  double ww = 0.0;
+  for (int i = 0; i < n; ++i) ww += w[i] * w[i];
+  const double wn = std::sqrt(ww);
+  if (!(wn > 0.0) || !std::isfinite(wn)) return false;
+  const double inv = 1.0 / wn;
+  double c = 0.0;
+  for (int i = 0; i < n; ++i) {
+    w[i] *= inv;
+    c += w[i] * u[i];
+  }
+  double rr = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double e = u[i] - c * w[i];
+    rr += e * e;
+  }
+  rq = sigma + c * inv;
+  r = std::sqrt(rr) * inv;
+  for (int i = 0; i < n; ++i) u[i] = w[i];
+  return true;
+}
+
 /// lambda_min of A (symmetric, row-major, lower triangle read; A - lower I positive definite) by shifted inverse
 /// iteration: each step solves (A - sigma I) w = u, u <- w / |w|; the Rayleigh quotient rq (>= lambda_min) and the
 /// residual r = |A u - rq u| follow from the solve without a product with A (A u = sigma u + u_prev / |w|), and
@@ -211,25 +236,8 @@ inline double inverse_iteration(const double* a, int n_runtime, double lower, bo
   double prev_r = std::numeric_limits<double>::infinity();
   for (int it = 0; it < 60; ++it) {
     ldlt_solve_by_rows<NN>(fa, n, u, w);
-    double ww = 0.0;
-    for (int i = 0; i < n; ++i) ww += w[i] * w[i];
-    const double wn = std::sqrt(ww);
-    if (!(wn > 0.0) || !std::isfinite(wn)) return std::numeric_limits<double>::quiet_NaN();
-    const double inv = 1.0 / wn;
-    double c = 0.0;
-    for (int i = 0; i < n; ++i) {
-      w[i] *= inv;
-      c += w[i] * u[i];
-    }
-    // A w = sigma w + u / |w|: rq = sigma + (w . u) / |w|, r = |u - (w . u) w| / |w|.
-    double rr = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double e = u[i] - c * w[i];
-      rr += e * e;
-    }
-    const double rq = sigma + c * inv;
-    const double r = std::sqrt(rr) * inv;
-    for (int i = 0; i < n; ++i) u[i] = w[i];
+    double rq = 0.0, r = 0.0;
+    if (!iteration_step(n, sigma, u, w, rq, r)) return std::numeric_limits<double>::quiet_NaN();
     const double scale = std::max(1.0, std::abs(rq));
     if (!certify) {
       if (r <= 1e-6 * scale) return rq;
