@@ -60,13 +60,13 @@ struct DecideOptions {
   std::optional<int> rate_candidates;
   /// Exchange search past 16 agents, after the cardinality search: moves that drop one pin, or drop two and pin one
   /// other agent, keeping rho*, applied while one exists (never below the proven lower bound); the whole
-  /// neighbourhood of a set is tested at once by Schur complements (inertia of I - C B on the unpinned agents plus the
-  /// two dropped), a few microseconds at N = 30. At most this many pairs are examined in all (0 disables it; ignored
-  /// at N <= 16 and without schur_tests).
+  /// neighbourhood of a set is tested at once from K = (L + C Psi - mu* I)^{-1} (the inertia of a 1 x 1 or 2 x 2
+  /// block per move), a few microseconds at N = 30. At most this many pairs are examined in all (0 disables it;
+  /// ignored at N <= 16 and without schur_tests).
   int exchange_pairs = 1024;
   /// Swap search past 16 agents, after the rate search: up to this many swaps (one pin for another agent) that raise
-  /// lambda_min, each the best of all swaps of the set by one Schur-complement inertia test at the current
-  /// lambda_min (~10 us each at N = 30), then the exchange search again (the drop pass when it is off); 0 disables
+  /// lambda_min, each the best of all swaps of the set by the inertia of a 2 x 2 block of K at the current
+  /// lambda_min (~4 us each at N = 30), then the exchange search again (the drop pass when it is off); 0 disables
   /// it; ignored at N <= 16 and without schur_tests. Past 16 agents these two searches find what the rank-window
   /// searches above find and more: search_budget = rate_candidates = 0 is the faster setting there at nearly the same
   /// quality (models/README.md, N = 30), and their default.
