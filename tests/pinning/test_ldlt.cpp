@@ -185,6 +185,7 @@ TEST(DenseKernels, FixedSizeFactorisationsGiveTheRunTimeSizeBits) {
 TEST(DenseKernels, InverseIsExactlySymmetricAndGaussJordansToRounding) {
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     check_inverse<10>(seed);
+    check_inverse<11>(100 + seed);  // odd: the sweep's last pivot alone
     check_inverse<30>(200 + seed);
   }
 }
@@ -192,6 +193,7 @@ TEST(DenseKernels, InverseIsExactlySymmetricAndGaussJordansToRounding) {
 TEST(DenseKernels, IndefiniteInverseHasTheEigenSolversInertia) {
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     check_indefinite_inverse<10>(400 + seed);
+    check_indefinite_inverse<11>(450 + seed);
     check_indefinite_inverse<30>(500 + seed);
   }
 }
