@@ -107,6 +107,7 @@ class Decider::Impl {
   bool exchange_search(std::uint8_t* mask, int& count, int lower) noexcept;
   bool swap_search(std::uint8_t* mask) noexcept;
   bool mask_inverse(const std::uint8_t* mask, double shift, int negatives) noexcept;
+  void load_lapc(const std::uint8_t* mask) noexcept;
   double lambda_from_k0(const std::uint8_t* mask) noexcept;
   bool load_inverse(double shift) noexcept;
   bool load_inverse_at(double shift, double* out) noexcept;
@@ -894,18 +895,23 @@ bool Decider::Impl::mask_inverse(const std::uint8_t* mask, double shift, int neg
   k0_current_ = false;
   // K = (L + C Psi_S - shift I)^{-1} with exactly `negatives` negative eigenvalues. A pivot at rounding level (N eps
   // times the largest diagonal entry) carries no sign: refused.
-  const double c = model_->decision().pinning_gain;
+  load_lapc(mask);
   double top = 1.0;
-  for (int i = 0; i < n_; ++i)
-    for (int j = 0; j <= i; ++j) {
-      const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
-      lapc_[ij] = lap_[ij] + (i == j && mask[i] ? c : 0.0);
-      if (i == j) top = std::max(top, std::abs(lapc_[ij] - shift));
-    }
+  for (int i = 0; i < n_; ++i) top = std::max(top, std::abs(lapc_[static_cast<std::size_t>(i) * n_ + i] - shift));
   const double floor = 4.0 * n_ * std::numeric_limits<double>::epsilon() * top;
   double* k = kinv_.data();
   if (n_ == 30) return dk::inverse_sym<30>(lapc_.data(), n_, shift, k, inv_work_.data(), negatives, floor);
   return dk::inverse_sym<0>(lapc_.data(), n_, shift, k, inv_work_.data(), negatives, floor);
+}
+
+void Decider::Impl::load_lapc(const std::uint8_t* mask) noexcept {
+  // The lower triangle of L + C Psi_S; mask nullptr: every agent pinned (L + C I).
+  const double c = model_->decision().pinning_gain;
+  for (int i = 0; i < n_; ++i)
+    for (int j = 0; j <= i; ++j) {
+      const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
+      lapc_[ij] = lap_[ij] + (i == j && (mask == nullptr || mask[i]) ? c : 0.0);
+    }
 }
 
 bool Decider::Impl::load_inverse(double shift) noexcept {
@@ -923,12 +929,7 @@ bool Decider::Impl::load_inverse(double shift) noexcept {
 }
 
 bool Decider::Impl::load_inverse_at(double shift, double* out) noexcept {
-  const double c = model_->decision().pinning_gain;
-  for (int i = 0; i < n_; ++i)
-    for (int j = 0; j <= i; ++j) {
-      const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
-      lapc_[ij] = lap_[ij] + (i == j ? c : 0.0);
-    }
+  load_lapc(nullptr);
   if (n_ == 10) return dk::inverse_spd<10>(lapc_.data(), n_, shift, out, inv_work_.data());
   if (n_ == 30) return dk::inverse_spd<30>(lapc_.data(), n_, shift, out, inv_work_.data());
   return dk::inverse_spd<0>(lapc_.data(), n_, shift, out, inv_work_.data());
