@@ -54,6 +54,12 @@ namespace dk = pinning::detail;
 /// the decisions stay those of the reference path bit for bit.
 constexpr int kSchurAddDropAgents = kNeighbourhoodSearchAgents;
 
+/// The swap search tests its swaps at s = lambda_min (1 + kSwapShift): a swap passes iff it raises lambda_min by
+/// more than this fraction. At 1e-6 the inverse K = (A - s I)^{-1} has entries ~1e6 / lambda_min (not ~1e12, as at
+/// the tie tolerance 1e-12), so a swap's inverse from K by two Sherman-Morrison steps carries ~1e-10 relative
+/// rounding and its inverse iteration converges to the certified lambda_min within ~2e-10.
+constexpr double kSwapShift = 1e-6;
+
 /// Positive-definiteness of A = L + C Psi - shift I (the LDL^T test); `lap` is the N x N Laplacian, row-major,
 /// `work` N x N scratch. NN > 0: N fixed at compile time.
 template <int NN>
@@ -107,8 +113,9 @@ class Decider::Impl {
   bool exchange_search(std::uint8_t* mask, int& count, int lower) noexcept;
   bool swap_search(std::uint8_t* mask) noexcept;
   bool mask_inverse(const std::uint8_t* mask, double shift, int negatives) noexcept;
+  bool rank_one_inverse(double* k, int j, double den) noexcept;
   void load_lapc(const std::uint8_t* mask) noexcept;
-  double lambda_from_k0(const std::uint8_t* mask) noexcept;
+  double lambda_by_k(const std::uint8_t* mask, double shift, int terms, const double* p, const double* den) noexcept;
   bool load_inverse(double shift) noexcept;
   bool load_inverse_at(double shift, double* out) noexcept;
   int factor_unpinned(const int* d, int m) noexcept;
@@ -173,6 +180,8 @@ class Decider::Impl {
   // inverses' input and scratch.
   std::vector<double> lapc_, inv_work_, binv_, binv2_, sfac_, swk_, spiv_;
   std::vector<double> kinv_;  // (L + C Psi_S - s I)^{-1} of the exchange and swap searches (mask_inverse)
+  std::vector<double> pvec_;  // swap_search: the two rank-one terms of a swap's inverse (2 N)
+  std::vector<double> kmu_;   // K at mu* while the swap search uses kinv_ at other shifts (swap_search)
   bool k0_current_ = false;   // kinv_ is K at mu* for the current set (the exchange search ended without a move)
   std::vector<int> fac_u_, list_u_;
   int fac_len_ = 0;
@@ -366,6 +375,8 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   binv_.assign(amat_.size(), 0.0);
   binv2_.assign(amat_.size(), 0.0);
   kinv_.assign(amat_.size(), 0.0);
+  kmu_.assign(amat_.size(), 0.0);
+  pvec_.assign(2 * static_cast<std::size_t>(n_), 0.0);
   bcur_ = binv_.data();
   sfac_.assign(amat_.size(), 0.0);
   swk_.assign(amat_.size(), 0.0);
@@ -562,7 +573,9 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
     }
     const bool swaps = Tests::schur && options_.rate_swaps > 0 && n_ > kSchurAddDropAgents;
     if ((*options_.rate_candidates > 0 || swaps) && count < n_) {
-      lambda_ = k0_current_ ? lambda_from_k0(mask) : std::numeric_limits<double>::quiet_NaN();
+      // From K at mu* (the exchange search's last inverse, positive definite) when it is current.
+      if (k0_current_) dk::iteration_start(n_, vec_u_.data());
+      lambda_ = k0_current_ ? lambda_by_k(mask, shift_, 0, nullptr, nullptr) : std::numeric_limits<double>::quiet_NaN();
       if (!std::isfinite(lambda_)) lambda_ = lambda_min_from(mask, shift_, false);
       have_lambda_ = true;
       lambda_certified_ = false;
@@ -597,6 +610,7 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
         }
       }
       if (changed) {
+        k0_current_ = false;  // kinv_ is not K of the new set
         for (int i = 0; i < n_; ++i) mask[i] = best_[i];
         out.repaired = true;
         searched = true;
@@ -753,8 +767,9 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
   double* kw = xw_.data();
   long long budget = options_.exchange_pairs;
   bool changed = false;
+  bool current = k0_current_;  // kinv_ is already K of S (the swap search's updates, or after the last move)
   while (count > lower && budget > 0) {
-    if (!mask_inverse(mask, shift_, 0)) break;  // S fails within rounding: left to the certificate
+    if (!current && !mask_inverse(mask, shift_, 0)) break;  // S fails within rounding: left to the certificate
     k0_current_ = true;
     int m = 0, np = 0;
     split_by_score(mask, m, np);
@@ -767,15 +782,18 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
     bool moved = false;
     for (int i = 0; i < np && !moved; ++i) {
       const int a = xp_[i];
-      if (ic - k_inv[static_cast<std::size_t>(a) * n + a] > 0.0) {  // a single drop
+      const double den = ic - k_inv[static_cast<std::size_t>(a) * n + a];
+      if (den > 0.0) {  // a single drop
         mask[a] = 0;
         --count;
         moved = true;
+        current = rank_one_inverse(kinv_.data(), a, den);
       }
     }
     for (int i = 0; i < np && !moved && budget > 0 && count - 1 >= lower; ++i) {
-      const double* ka = k_inv + static_cast<std::size_t>(xp_[i]) * n;
-      const double zaa = ic - ka[xp_[i]];
+      const int a = xp_[i];
+      const double* ka = k_inv + static_cast<std::size_t>(a) * n;
+      const double zaa = ic - ka[a];
       const double* wa = kw + i * m;
       for (int j = i + 1; j < np && !moved && budget > 0; ++j) {
         --budget;
@@ -792,11 +810,17 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
           if (h < hmin) hmin = h, pick = k;
         }
         if (pick >= 0) {
-          mask[xp_[i]] = 0;
-          mask[xp_[j]] = 0;
-          mask[u[pick]] = 1;
+          const int b = xp_[j], x = u[pick];
+          mask[a] = 0;
+          mask[b] = 0;
+          mask[x] = 1;
           --count;
           moved = true;
+          // K of S - a - b + x by three rank-one steps (kd, kw, ka are rebuilt from kinv_ after the move).
+          double* kk = kinv_.data();
+          current = rank_one_inverse(kk, a, zaa) &&
+                    rank_one_inverse(kk, b, ic - kk[static_cast<std::size_t>(b) * n + b]) &&
+                    rank_one_inverse(kk, x, -ic - kk[static_cast<std::size_t>(x) * n + x]);
         }
       }
     }
@@ -821,10 +845,14 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
   const int n = n_;
   const double c = model_->decision().pinning_gain;
   int* u = list_u_.data();
+  // K at mu* of the set (the exchange search's), kept in kmu_ through the swaps by rank-one updates: the exchange
+  // search that follows starts from it instead of a sweep.
+  bool mu_current = k0_current_;
+  if (mu_current) std::swap(kinv_, kmu_);
   const double* k_inv = kinv_.data();
   bool changed = false;
   for (int step = 0; step < options_.rate_swaps; ++step) {
-    const double s = lambda_ + 1e-12 * std::max(1.0, lambda_);
+    const double s = lambda_ + kSwapShift * std::max(1.0, lambda_);
     if (!mask_inverse(mask, s, 1)) break;
     int m = 0, np = 0;
     split_by_score(mask, m, np);
@@ -845,46 +873,78 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
     for (int i = 0; i < n; ++i) trial_[i] = mask[i];
     trial_[xp_[pa]] = 0;
     trial_[u[px]] = 1;
-    const double lam = lambda_min_from(trial_.data(), s, false);
+    // lambda_min of S - a + x from (A - C e_a e_a^T + C e_x e_x^T - s I)^{-1} = K + k_a k_a^T / d_a + g g^T / d_x
+    // (Sherman-Morrison twice): k_a = K e_a, d_a = 1/C - K_aa, g = k_x + k_a K_ax / d_a, d_x = -1/C - kmin; the
+    // iteration starts from S's eigenvector (vec_u_).
+    const int a = xp_[pa], x = u[px];
+    double* pv = pvec_.data();
+    const double* ka = k_inv + static_cast<std::size_t>(a) * n;
+    const double* kx = k_inv + static_cast<std::size_t>(x) * n;
+    const double da = 1.0 / c - ka[a];
+    const double f = ka[x] / da;
+    for (int i = 0; i < n; ++i) pv[i] = ka[i], pv[n + i] = kx[i] + ka[i] * f;
+    const double dens[2] = {da, -1.0 / c - kmin};
+    double lam = lambda_by_k(trial_.data(), s, 2, pv, dens);
+    if (!std::isfinite(lam)) lam = lambda_min_from(trial_.data(), s, false);
     if (!(lam > lambda_)) break;  // rounding: the verdict did not hold
     const bool small = lam < lambda_ * (1.0 + options_.swap_min_gain);
     lambda_ = lam;
     for (int i = 0; i < n; ++i) mask[i] = trial_[i];
     changed = true;
+    if (mu_current) {
+      double* km = kmu_.data();
+      mu_current = rank_one_inverse(km, a, 1.0 / c - km[static_cast<std::size_t>(a) * n + a]) &&
+                   rank_one_inverse(km, x, -1.0 / c - km[static_cast<std::size_t>(x) * n + x]);
+    }
     if (small) break;
+  }
+  if (changed && mu_current) {
+    std::swap(kinv_, kmu_);
+    k0_current_ = true;
   }
   return changed;
 }
 
-/// lambda_min of S (mask) while kinv_ holds K = (L + C Psi_S - mu* I)^{-1} (k0_current_: the exchange search's last
-/// inverse, positive definite): inverse iteration with K itself, one N x N product per step and no factorisation,
-/// from lambda_min_from's start vector. Steps end at the residual of lambda_min_from (1e-6 max(1, rq)); the
-/// value returned is the Rayleigh quotient u^T (L + C Psi_S) u of the last iterate (>= lambda_min, within ~r^2 / gap
-/// of it). NaN after 40 steps (slow convergence: lambda_min far above mu* next to the second eigenvalue).
-double Decider::Impl::lambda_from_k0(const std::uint8_t* mask) noexcept {
+/// lambda_min of S (mask) by inverse iteration with the operator (L + C Psi_S - shift I)^{-1} = K + sum_t p_t p_t^T /
+/// den_t, K = kinv_ and `terms` (0-2) rank-one terms (p: terms x N, den: terms), one N x N product per step and no
+/// factorisation, from u = vec_u_ (unit length). L + C Psi_S - shift I must be positive definite (lambda_min >
+/// shift). Steps end at the residual of lambda_min_from (1e-6 max(1, rq)); the value returned is the Rayleigh
+/// quotient u^T (L + C Psi_S) u of the last iterate (>= lambda_min, within ~r^2 / gap of it, whatever the rounding of
+/// the operator). NaN after 40 steps (slow convergence: lambda_min far above the shift next to the second eigenvalue).
+double Decider::Impl::lambda_by_k(const std::uint8_t* mask, double shift, int terms, const double* p,
+                                  const double* den) noexcept {
   const int n = n_;
   const double c = model_->decision().pinning_gain;
   const double* k_inv = kinv_.data();
   double* u = vec_u_.data();
   double* w = vec_w_.data();
-  dk::iteration_start(n, u);
   for (int it = 0; it < 40; ++it) {
-    for (int i = 0; i < n; ++i) {
-      const double* ki = k_inv + static_cast<std::size_t>(i) * n;
+    // w = K u as a sum of K's rows (K is symmetric): independent multiply-adds across w, no serial reduction.
+    for (int i = 0; i < n; ++i) w[i] = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const double* kj = k_inv + static_cast<std::size_t>(j) * n;
+      const double uj = u[j];
+      for (int i = 0; i < n; ++i) w[i] += kj[i] * uj;
+    }
+    for (int t = 0; t < terms; ++t) {
+      const double* pt = p + static_cast<std::size_t>(t) * n;
       double z = 0.0;
-      for (int j = 0; j < n; ++j) z += ki[j] * u[j];
-      w[i] = z;
+      for (int j = 0; j < n; ++j) z += pt[j] * u[j];
+      z /= den[t];
+      for (int i = 0; i < n; ++i) w[i] += z * pt[i];
     }
     double rq = 0.0, r = 0.0;
-    if (!dk::iteration_step(n, shift_, u, w, rq, r)) break;
+    if (!dk::iteration_step(n, shift, u, w, rq, r)) break;
     if (r <= 1e-6 * std::max(1.0, std::abs(rq))) {
-      double q = 0.0;
-      for (int i = 0; i < n; ++i) {
-        const double* li = lap_.data() + static_cast<std::size_t>(i) * n;
-        double y = mask[i] ? c * u[i] : 0.0;
-        for (int j = 0; j < n; ++j) y += li[j] * u[j];
-        q += u[i] * y;
+      // u^T (L + C Psi_S) u with y = (L + C Psi_S) u formed as a sum of L's rows (w is free now).
+      for (int i = 0; i < n; ++i) w[i] = mask[i] ? c * u[i] : 0.0;
+      for (int j = 0; j < n; ++j) {
+        const double* lj = lap_.data() + static_cast<std::size_t>(j) * n;
+        const double uj = u[j];
+        for (int i = 0; i < n; ++i) w[i] += lj[i] * uj;
       }
+      double q = 0.0;
+      for (int i = 0; i < n; ++i) q += u[i] * w[i];
       return q;
     }
   }
@@ -902,6 +962,17 @@ bool Decider::Impl::mask_inverse(const std::uint8_t* mask, double shift, int neg
   double* k = kinv_.data();
   if (n_ == 30) return dk::inverse_sym<30>(lapc_.data(), n_, shift, k, inv_work_.data(), negatives, floor);
   return dk::inverse_sym<0>(lapc_.data(), n_, shift, k, inv_work_.data(), negatives, floor);
+}
+
+bool Decider::Impl::rank_one_inverse(double* k, int j, double den) noexcept {
+  // den = 1/C - K_jj for a pin removed, -1/C - K_jj for one added (detail::rank_one_inverse). Refused (k unchanged)
+  // when den is within 1e-6 of the terms it is the difference of: the update would carry more than ~1e-10 relative
+  // rounding.
+  const double kjj = k[static_cast<std::size_t>(j) * n_ + j];
+  if (!(std::abs(den) > 1e-6 * (1.0 / model_->decision().pinning_gain + std::abs(kjj)))) return false;
+  if (n_ == 30) dk::rank_one_inverse<30>(k, n_, j, den, inv_work_.data());
+  else dk::rank_one_inverse<0>(k, n_, j, den, inv_work_.data());
+  return true;
 }
 
 void Decider::Impl::load_lapc(const std::uint8_t* mask) noexcept {

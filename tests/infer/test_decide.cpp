@@ -220,7 +220,7 @@ TEST(CertifiedDecoding, SwapSearchEndsAtALocalMaximumOfTheRate) {
   // Past 16 agents, swaps until none raises lambda_min: against the same decoder without swaps, the cardinality never
   // grows and at equal cardinality the rate never falls; when the swaps ran to their end at that cardinality, no
   // swap of one pin for another agent (all checked by an independent eigen-solve) beats the decided set by more than
-  // 1e-7 relative. Every decision meets rho*.
+  // 1e-6 relative (the margin the swaps are tested at). Every decision meets rho*.
   std::size_t raised = 0, checked = 0;
   for (const int n : {20, 30}) {
     const Model model = test::random_model(n, {24}, 80 + n);
@@ -251,13 +251,59 @@ TEST(CertifiedDecoding, SwapSearchEndsAtALocalMaximumOfTheRate) {
           if (in[x]) continue;
           pinning::PinSet t = without(db.pinning, p);
           t.insert(std::upper_bound(t.begin(), t.end(), x), x);
-          EXPECT_LE(pinning::lambda_min(g, t, params.pinning_gain), lam * (1 + 1e-7)) << pinning::graph_to_json(g);
+          EXPECT_LE(pinning::lambda_min(g, t, params.pinning_gain), lam * (1 + 1e-6)) << pinning::graph_to_json(g);
         }
       ++checked;
     }
   }
   EXPECT_GT(raised, 20u);
   EXPECT_GT(checked, 40u);
+}
+
+TEST(CertifiedDecoding, ExchangeSearchAfterTheSwapsLeavesNoClearMove) {
+  // Past 16 agents with both searches on (the exchange search runs again after the swaps, from the inverse it kept
+  // through them): no single drop and no "two pins out, one other agent in" of the decided set (all checked by an
+  // independent eigen-solve) meets rho* by more than 1e-7 relative. Every decision meets rho*; on enough graphs the
+  // swaps changed the set (the decision differs from the one without swaps).
+  std::size_t checked = 0, swapped = 0;
+  for (const int n : {20, 30}) {
+    const Model model = test::random_model(n, {24}, 90 + n);
+    const pinning::RateParams params = model.decision();
+    const double mu = params.mu_star();
+    DecideOptions both, no_swaps;
+    both.search_budget = no_swaps.search_budget = 0;
+    both.rate_candidates = no_swaps.rate_candidates = 0;
+    both.exchange_pairs = no_swaps.exchange_pairs = 1 << 20;
+    no_swaps.rate_swaps = 0;
+    Decider a(model, both), b(model, no_swaps);
+    for (const auto& g : graph_zoo(n, 60, 800 + n)) {
+      const Decision& da = a.decide(g);
+      ASSERT_TRUE(da.certified);
+      ASSERT_GE(pinning::lambda_min(g, da.pinning, params.pinning_gain), mu * (1 - 1e-9)) << pinning::graph_to_json(g);
+      swapped += b.decide(g).pinning != da.pinning;
+      const pinning::PinSet& s = da.pinning;
+      std::vector<std::uint8_t> in(n, 0);
+      for (int x : s) in[x] = 1;
+      double best = -1.0;
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        const pinning::PinSet one = without(s, s[i]);
+        best = std::max(best, pinning::lambda_min(g, one, params.pinning_gain));
+        for (std::size_t j = i + 1; j < s.size(); ++j) {
+          const pinning::PinSet two = without(one, s[j]);
+          for (int x = 0; x < n; ++x) {
+            if (in[x]) continue;
+            pinning::PinSet t = two;
+            t.insert(std::upper_bound(t.begin(), t.end(), x), x);
+            best = std::max(best, pinning::lambda_min(g, t, params.pinning_gain));
+          }
+        }
+      }
+      EXPECT_LT(best, mu * (1 + 1e-7)) << "n " << n << ": " << pinning::graph_to_json(g);
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 120u);
+  EXPECT_GT(swapped, 20u);
 }
 
 TEST(CertifiedDecoding, SwapSearchStopsAfterASwapBelowTheMinimumGain) {

@@ -173,7 +173,53 @@ void check_solve_by_rows(std::uint64_t seed) {
   }
 }
 
+// rank_one_inverse: from K = (A - shift I)^{-1}, a pin added (+C e_j e_j^T) or removed (-C) is the sweep's inverse of
+// the changed matrix to rounding, with exactly symmetric results and the run-time size's bits; a pin removed and
+// added again returns to K.
+template <int NN>
+void check_rank_one_inverse(std::uint64_t seed) {
+  const int n = NN;
+  const double c = 1.5, shift = 0.05;
+  std::vector<double> a = pinned_laplacian(n, seed);
+  std::vector<double> k(a.size()), ref(a.size()), work(2 * n);
+  ASSERT_TRUE(detail::inverse_spd<NN>(a.data(), n, shift, k.data(), work.data()));
+  for (const int j : {0, n / 2, n - 1}) {
+    const double sign = a[j * n + j] >= c + 1.0 ? -1.0 : 1.0;  // remove the pin only where the diagonal stays >= 1
+    std::vector<double> k0 = k, k1 = k;
+    const double den = -1.0 / (sign * c) - k[j * n + j];
+    detail::rank_one_inverse<0>(k0.data(), n, j, den, work.data());
+    detail::rank_one_inverse<NN>(k1.data(), n, j, den, work.data());
+    EXPECT_TRUE(same_bits(k0, k1)) << "j " << j;
+    std::vector<double> b = a;
+    b[j * n + j] += sign * c;
+    const int negatives = static_cast<int>(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(
+                                               Eigen::Map<Eigen::MatrixXd>(b.data(), n, n) -
+                                               shift * Eigen::MatrixXd::Identity(n, n))
+                                               .eigenvalues()
+                                               .unaryExpr([](double e) { return e < 0.0 ? 1.0 : 0.0; })
+                                               .sum());
+    ASSERT_TRUE(detail::inverse_sym<NN>(b.data(), n, shift, ref.data(), work.data(), negatives, 0.0)) << "j " << j;
+    double scale = 0.0;
+    for (const double v : ref) scale = std::max(scale, std::abs(v));
+    for (int i = 0; i < n; ++i)
+      for (int l = 0; l < n; ++l) {
+        EXPECT_EQ(k1[i * n + l], k1[l * n + i]) << i << ", " << l;
+        EXPECT_NEAR(k1[i * n + l], ref[i * n + l], 1e-12 * scale) << "j " << j << " (" << i << ", " << l << ")";
+      }
+    // And back: the inverse changed back by the opposite pin.
+    detail::rank_one_inverse<NN>(k1.data(), n, j, 1.0 / (sign * c) - k1[j * n + j], work.data());
+    for (int i = 0; i < n * n; ++i) EXPECT_NEAR(k1[i], k[i], 1e-12 * scale) << "j " << j << " entry " << i;
+  }
+}
+
 }  // namespace
+
+TEST(DenseKernels, RankOneInverseIsTheSweepOfTheChangedMatrix) {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    check_rank_one_inverse<10>(600 + seed);
+    check_rank_one_inverse<30>(700 + seed);
+  }
+}
 
 TEST(DenseKernels, FixedSizeFactorisationsGiveTheRunTimeSizeBits) {
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {

@@ -340,4 +340,21 @@ inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b,
   return inverse_sym<NN>(a, n_runtime, shift, b, work, 0, 0.0);
 }
 
+/// K = A^{-1} (N x N, row-major, symmetric) becomes (A + sigma e_j e_j^T)^{-1} = K + k k^T / den, k = K e_j and
+/// den = -1/sigma - K_jj (Sherman-Morrison; for a pin of gain C added sigma = C, removed sigma = -C). (k_i k_c) / den
+/// is the same product for (i, c) and (c, i), so K stays exactly symmetric. The caller guards den against
+/// cancellation (|den| small next to 1/|sigma| + |K_jj|). `work`: N scratch.
+template <int NN = 0>
+inline void rank_one_inverse(double* k, int n_runtime, int j, double den, double* work) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  for (int c = 0; c < n; ++c) work[c] = k[j * n + c];
+  const double scale = 1.0 / den;
+  for (int i = 0; i < n; ++i) {
+    const double ti = work[i];
+    if (ti == 0.0) continue;
+    double* ki = k + i * n;
+    for (int c = 0; c < n; ++c) ki[c] += (ti * work[c]) * scale;
+  }
+}
+
 }  // namespace pdma::pinning::detail
