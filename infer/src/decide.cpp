@@ -82,6 +82,23 @@ int eigenvalues_below(const double* lap, int n, double shift, double* a) noexcep
   return std::max(0, dk::ldlt_factor<0, dk::Pivots::nonzero>(lap, n, shift, a));
 }
 
+/// y += A x for A symmetric (N x N, row-major) as a sum of A's rows, four per pass over y: independent multiply-adds
+/// across y instead of a serial dot product per entry (each y_i sums its terms in row order).
+void add_sym_times(const double* a, int n, const double* x, double* y) noexcept {
+  int j = 0;
+  for (; j + 3 < n; j += 4) {
+    const double* a0 = a + static_cast<std::size_t>(j) * n;
+    const double *a1 = a0 + n, *a2 = a1 + n, *a3 = a2 + n;
+    const double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
+    for (int i = 0; i < n; ++i) y[i] = (((y[i] + a0[i] * x0) + a1[i] * x1) + a2[i] * x2) + a3[i] * x3;
+  }
+  for (; j < n; ++j) {
+    const double* aj = a + static_cast<std::size_t>(j) * n;
+    const double xj = x[j];
+    for (int i = 0; i < n; ++i) y[i] += aj[i] * xj;
+  }
+}
+
 }  // namespace
 
 /// The Decider's workspace and decoding steps. Every member is a value (vectors, the evaluator, the solver), so a
@@ -165,7 +182,8 @@ class Decider::Impl {
   int rank_base_ = 0;
   std::vector<std::vector<std::uint32_t>> subsets_;
   // Connected components of the current graph (labels, and the agents of each) for pruning the searches.
-  std::vector<int> comp_, comp_stack_, comp_first_, comp_next_;
+  std::vector<int> comp_, comp_stack_, comp_next_;
+  std::vector<std::uint64_t> adj_;  // N <= 64: row i's neighbours as bits (load_laplacian)
   int n_comp_ = 0;
   // Decoding::guided_exact: the solver and its warm start (vectors reserved at construction).
   pinning::ExactSolver exact_;
@@ -248,8 +266,28 @@ void Decider::Impl::set_window(int cardinality) noexcept {
 }
 
 void Decider::Impl::find_components() noexcept {
-  for (int i = 0; i < n_; ++i) comp_[i] = -1;
   n_comp_ = 0;
+  if (n_ <= 64) {
+    // Breadth-first on the adjacency bit rows, from the lowest agent not yet labelled (the labels of the search below).
+    std::uint64_t unseen = n_ == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n_) - 1;
+    while (unseen != 0) {
+      std::uint64_t frontier = unseen & (~unseen + 1);
+      while (frontier != 0) {
+        unseen &= ~frontier;
+        std::uint64_t next = 0;
+        for (std::uint64_t f = frontier; f != 0; f &= f - 1) {
+          const int v = std::countr_zero(f);
+          comp_[v] = n_comp_;
+          next |= adj_[v];
+        }
+        frontier = next & unseen;
+      }
+      ++n_comp_;
+    }
+    count_component_bound();
+    return;
+  }
+  for (int i = 0; i < n_; ++i) comp_[i] = -1;
   for (int s = 0; s < n_; ++s) {
     if (comp_[s] >= 0) continue;
     int top = 0;
@@ -367,6 +405,7 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   vec_w_.assign(n_, 0.0);
   comp_.assign(n_, 0);
   comp_stack_.assign(n_, 0);
+  adj_.assign(n_, 0);
   comp_next_.assign(n_, 0);
   comp_ranks_.assign(n_, 0u);
   comp_fixed_.assign(n_, 0);
@@ -450,6 +489,14 @@ void Decider::Impl::load_laplacian(const float* v) {
       lap_[static_cast<std::size_t>(i) * n_ + j] = v[idx];
       lap_[static_cast<std::size_t>(j) * n_ + i] = v[idx];
     }
+  if (n_ <= 64) {
+    for (int i = 0; i < n_; ++i) {
+      const double* row = lap_.data() + static_cast<std::size_t>(i) * n_;
+      std::uint64_t bits = 0;
+      for (int j = 0; j < n_; ++j) bits |= static_cast<std::uint64_t>(row[j] != 0.0) << j;
+      adj_[i] = bits & ~(std::uint64_t{1} << i);
+    }
+  }
   evaluator_loaded_ = false;
   inv_loaded_[0] = inv_loaded_[1] = false;
 }
@@ -919,13 +966,8 @@ double Decider::Impl::lambda_by_k(const std::uint8_t* mask, double shift, int te
   double* u = vec_u_.data();
   double* w = vec_w_.data();
   for (int it = 0; it < 40; ++it) {
-    // w = K u as a sum of K's rows (K is symmetric): independent multiply-adds across w, no serial reduction.
     for (int i = 0; i < n; ++i) w[i] = 0.0;
-    for (int j = 0; j < n; ++j) {
-      const double* kj = k_inv + static_cast<std::size_t>(j) * n;
-      const double uj = u[j];
-      for (int i = 0; i < n; ++i) w[i] += kj[i] * uj;
-    }
+    add_sym_times(k_inv, n, u, w);
     for (int t = 0; t < terms; ++t) {
       const double* pt = p + static_cast<std::size_t>(t) * n;
       double z = 0.0;
@@ -936,13 +978,9 @@ double Decider::Impl::lambda_by_k(const std::uint8_t* mask, double shift, int te
     double rq = 0.0, r = 0.0;
     if (!dk::iteration_step(n, shift, u, w, rq, r)) break;
     if (r <= 1e-6 * std::max(1.0, std::abs(rq))) {
-      // u^T (L + C Psi_S) u with y = (L + C Psi_S) u formed as a sum of L's rows (w is free now).
+      // u^T (L + C Psi_S) u (w is free now).
       for (int i = 0; i < n; ++i) w[i] = mask[i] ? c * u[i] : 0.0;
-      for (int j = 0; j < n; ++j) {
-        const double* lj = lap_.data() + static_cast<std::size_t>(j) * n;
-        const double uj = u[j];
-        for (int i = 0; i < n; ++i) w[i] += lj[i] * uj;
-      }
+      add_sym_times(lap_.data(), n, u, w);
       double q = 0.0;
       for (int i = 0; i < n; ++i) q += u[i] * w[i];
       return q;
@@ -978,11 +1016,11 @@ bool Decider::Impl::rank_one_inverse(double* k, int j, double den) noexcept {
 void Decider::Impl::load_lapc(const std::uint8_t* mask) noexcept {
   // The lower triangle of L + C Psi_S; mask nullptr: every agent pinned (L + C I).
   const double c = model_->decision().pinning_gain;
-  for (int i = 0; i < n_; ++i)
-    for (int j = 0; j <= i; ++j) {
-      const std::size_t ij = static_cast<std::size_t>(i) * n_ + j;
-      lapc_[ij] = lap_[ij] + (i == j && (mask == nullptr || mask[i]) ? c : 0.0);
-    }
+  for (int i = 0; i < n_; ++i) {
+    const std::size_t row = static_cast<std::size_t>(i) * n_;
+    std::copy_n(lap_.data() + row, i + 1, lapc_.data() + row);
+    if (mask == nullptr || mask[i]) lapc_[row + i] += c;
+  }
 }
 
 bool Decider::Impl::load_inverse(double shift) noexcept {
