@@ -130,7 +130,16 @@ class Decider::Impl {
   bool exchange_search(std::uint8_t* mask, int& count, int lower) noexcept;
   bool swap_search(std::uint8_t* mask) noexcept;
   bool mask_inverse(const std::uint8_t* mask, double shift, int negatives) noexcept;
+  int mask_inverse_inertia(const std::uint8_t* mask, double shift, int max_negatives) noexcept;
+  bool add_drop_k(Decision& out, int& count) noexcept;
   bool rank_one_inverse(double* k, int j, double den) noexcept;
+  void k0_is(const std::uint8_t* mask) noexcept {
+    std::copy_n(mask, n_, k0_mask_.data());
+    k0_valid_ = true;
+  }
+  bool k0_of(const std::uint8_t* mask) const noexcept {
+    return k0_valid_ && std::equal(mask, mask + n_, k0_mask_.data());
+  }
   void load_lapc(const std::uint8_t* mask) noexcept;
   double lambda_by_k(const std::uint8_t* mask, double shift, int terms, const double* p, const double* den) noexcept;
   bool load_inverse(double shift) noexcept;
@@ -200,7 +209,9 @@ class Decider::Impl {
   std::vector<double> kinv_;  // (L + C Psi_S - s I)^{-1} of the exchange and swap searches (mask_inverse)
   std::vector<double> pvec_;  // swap_search: the two rank-one terms of a swap's inverse (2 N)
   std::vector<double> kmu_;   // K at mu* while the swap search uses kinv_ at other shifts (swap_search)
-  bool k0_current_ = false;   // kinv_ is K at mu* for the current set (the exchange search ended without a move)
+  // kinv_ is K at mu* of the set k0_mask_ when k0_valid_ (k0_of(mask): of `mask`); any other write of kinv_ clears it.
+  bool k0_valid_ = false;
+  std::vector<std::uint8_t> k0_mask_;
   std::vector<int> fac_u_, list_u_;
   int fac_len_ = 0;
   bool fac_fail_ = false;  // row fac_len_ (agent fac_u_[fac_len_]) had a non-positive pivot
@@ -415,6 +426,7 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   binv2_.assign(amat_.size(), 0.0);
   kinv_.assign(amat_.size(), 0.0);
   kmu_.assign(amat_.size(), 0.0);
+  k0_mask_.assign(n_, 0);
   pvec_.assign(2 * static_cast<std::size_t>(n_), 0.0);
   bcur_ = binv_.data();
   sfac_.assign(amat_.size(), 0.0);
@@ -482,7 +494,7 @@ void Decider::Impl::check_vector(const float* v) const {
 }
 
 void Decider::Impl::load_laplacian(const float* v) {
-  k0_current_ = false;
+  k0_valid_ = false;
   int idx = 0;
   for (int i = 0; i < n_; ++i)
     for (int j = i; j < n_; ++j, ++idx) {
@@ -569,7 +581,10 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
   bool searched = false;  // a set chosen by the oracle
   if constexpr (Tests::schur) {
     if (n_ > kSchurAddDropAgents) {
-      if (!add_drop_schur(out, count)) return false;
+      if (!add_drop_k(out, count)) {
+        for (int i = 0; i < n_; ++i) mask[i] = out.scores[i] >= threshold_ ? 1 : 0;
+        if (!add_drop_schur(out, count)) return false;
+      }
       searched = true;
     } else if (!add_drop(out, count)) {
       return false;  // all agents miss rho*: the reference path says so
@@ -621,8 +636,9 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
     const bool swaps = Tests::schur && options_.rate_swaps > 0 && n_ > kSchurAddDropAgents;
     if ((*options_.rate_candidates > 0 || swaps) && count < n_) {
       // From K at mu* (the exchange search's last inverse, positive definite) when it is current.
-      if (k0_current_) dk::iteration_start(n_, vec_u_.data());
-      lambda_ = k0_current_ ? lambda_by_k(mask, shift_, 0, nullptr, nullptr) : std::numeric_limits<double>::quiet_NaN();
+      const bool from_k0 = k0_of(mask);
+      if (from_k0) dk::iteration_start(n_, vec_u_.data());
+      lambda_ = from_k0 ? lambda_by_k(mask, shift_, 0, nullptr, nullptr) : std::numeric_limits<double>::quiet_NaN();
       if (!std::isfinite(lambda_)) lambda_ = lambda_min_from(mask, shift_, false);
       have_lambda_ = true;
       lambda_certified_ = false;
@@ -657,7 +673,6 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
         }
       }
       if (changed) {
-        k0_current_ = false;  // kinv_ is not K of the new set
         for (int i = 0; i < n_; ++i) mask[i] = best_[i];
         out.repaired = true;
         searched = true;
@@ -785,6 +800,49 @@ bool Decider::Impl::add_drop_schur(Decision& out, int& count) noexcept {
   return true;
 }
 
+/// The add and drop passes of add_drop() on K = (L + C Psi_S - mu* I)^{-1} of the thresholded set S, one sweep
+/// that also counts A = L + C Psi_S - mu* I's negative eigenvalues (its pivots' inertia), then a rank-one update per
+/// move (rank_one_inverse). By inertia additivity (Haynsworth) on the bordered matrix, pinning x removes one
+/// negative eigenvalue iff K_xx < -1/C and none otherwise, and dropping a pin from a positive definite A keeps it so
+/// iff 1/C - K_aa > 0: the add pass pins in score order until no negative eigenvalue is left, the drop pass takes the
+/// pins in ascending score while above component_bound(). Same verdicts as add_drop_schur() up to rounding, and K
+/// at mu* of the result is left for the exchange search (k0_of). False when the sweep or an update is refused
+/// (a pivot or a denominator at rounding level): the caller takes add_drop_schur().
+bool Decider::Impl::add_drop_k(Decision& out, int& count) noexcept {
+  std::uint8_t* mask = out.mask.data();
+  const double ic = 1.0 / model_->decision().pinning_gain;
+  double* k = kinv_.data();
+  count = 0;
+  for (int i = 0; i < n_; ++i) count += mask[i];
+  int negatives = mask_inverse_inertia(mask, shift_, n_);
+  if (negatives < 0) return false;
+  bool repaired = false;
+  for (int r = 0; r < n_ && negatives > 0; ++r) {
+    const int x = order_[r];
+    if (mask[x]) continue;
+    const double den = -ic - k[static_cast<std::size_t>(x) * n_ + x];
+    if (den > 0.0) --negatives;
+    if (!rank_one_inverse(k, x, den)) return false;
+    mask[x] = 1;
+    ++count;
+    repaired = true;
+  }
+  if (negatives > 0) return false;  // even all agents miss rho* within rounding: the tests decide
+  for (int r = n_ - 1; r >= 0 && count > component_bound(); --r) {
+    const int a = order_[r];
+    if (!mask[a]) continue;
+    const double den = ic - k[static_cast<std::size_t>(a) * n_ + a];
+    if (!(den > 0.0)) continue;
+    if (!rank_one_inverse(k, a, den)) return false;
+    mask[a] = 0;
+    --count;
+    repaired = true;
+  }
+  out.repaired = out.repaired || repaired;
+  k0_is(mask);
+  return true;
+}
+
 /// U (unpinned, list_u_, m agents) and P (pinned, xp_, np agents) of `mask`, both in ascending score.
 void Decider::Impl::split_by_score(const std::uint8_t* mask, int& m, int& np) noexcept {
   int* u = list_u_.data();
@@ -814,10 +872,12 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
   double* kw = xw_.data();
   long long budget = options_.exchange_pairs;
   bool changed = false;
-  bool current = k0_current_;  // kinv_ is already K of S (the swap search's updates, or after the last move)
   while (count > lower && budget > 0) {
-    if (!current && !mask_inverse(mask, shift_, 0)) break;  // S fails within rounding: left to the certificate
-    k0_current_ = true;
+    // K of S: kept (add_drop_k, the swap search, the last move's updates) or swept.
+    if (!k0_of(mask)) {
+      if (!mask_inverse(mask, shift_, 0)) break;  // S fails within rounding: left to the certificate
+      k0_is(mask);
+    }
     int m = 0, np = 0;
     split_by_score(mask, m, np);
     // K_xx over U and K_xa (row i: pinned agent i, over U), contiguous for the pair loop.
@@ -834,7 +894,8 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
         mask[a] = 0;
         --count;
         moved = true;
-        current = rank_one_inverse(kinv_.data(), a, den);
+        k0_valid_ = false;
+        if (rank_one_inverse(kinv_.data(), a, den)) k0_is(mask);
       }
     }
     for (int i = 0; i < np && !moved && budget > 0 && count - 1 >= lower; ++i) {
@@ -865,14 +926,14 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
           moved = true;
           // K of S - a - b + x by three rank-one steps (kd, kw, ka are rebuilt from kinv_ after the move).
           double* kk = kinv_.data();
-          current = rank_one_inverse(kk, a, zaa) &&
-                    rank_one_inverse(kk, b, ic - kk[static_cast<std::size_t>(b) * n + b]) &&
-                    rank_one_inverse(kk, x, -ic - kk[static_cast<std::size_t>(x) * n + x]);
+          k0_valid_ = false;
+          if (rank_one_inverse(kk, a, zaa) && rank_one_inverse(kk, b, ic - kk[static_cast<std::size_t>(b) * n + b]) &&
+              rank_one_inverse(kk, x, -ic - kk[static_cast<std::size_t>(x) * n + x]))
+            k0_is(mask);
         }
       }
     }
     if (!moved) break;
-    k0_current_ = false;
     changed = true;
   }
   return changed;
@@ -894,8 +955,9 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
   int* u = list_u_.data();
   // K at mu* of the set (the exchange search's), kept in kmu_ through the swaps by rank-one updates: the exchange
   // search that follows starts from it instead of a sweep.
-  bool mu_current = k0_current_;
+  bool mu_current = k0_of(mask);
   if (mu_current) std::swap(kinv_, kmu_);
+  k0_valid_ = false;
   const double* k_inv = kinv_.data();
   bool changed = false;
   for (int step = 0; step < options_.rate_swaps; ++step) {
@@ -947,7 +1009,7 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
   }
   if (changed && mu_current) {
     std::swap(kinv_, kmu_);
-    k0_current_ = true;
+    k0_is(mask);
   }
   return changed;
 }
@@ -990,16 +1052,21 @@ double Decider::Impl::lambda_by_k(const std::uint8_t* mask, double shift, int te
 }
 
 bool Decider::Impl::mask_inverse(const std::uint8_t* mask, double shift, int negatives) noexcept {
-  k0_current_ = false;
-  // K = (L + C Psi_S - shift I)^{-1} with exactly `negatives` negative eigenvalues. A pivot at rounding level (N eps
-  // times the largest diagonal entry) carries no sign: refused.
+  return mask_inverse_inertia(mask, shift, negatives) == negatives;
+}
+
+int Decider::Impl::mask_inverse_inertia(const std::uint8_t* mask, double shift, int max_negatives) noexcept {
+  k0_valid_ = false;
+  // K = (L + C Psi_S - shift I)^{-1}; returns its count of negative eigenvalues (-1 past max_negatives). A pivot at
+  // rounding level (N eps times the largest diagonal entry) carries no sign: refused (-1).
   load_lapc(mask);
   double top = 1.0;
   for (int i = 0; i < n_; ++i) top = std::max(top, std::abs(lapc_[static_cast<std::size_t>(i) * n_ + i] - shift));
   const double floor = 4.0 * n_ * std::numeric_limits<double>::epsilon() * top;
   double* k = kinv_.data();
-  if (n_ == 30) return dk::inverse_sym<30>(lapc_.data(), n_, shift, k, inv_work_.data(), negatives, floor);
-  return dk::inverse_sym<0>(lapc_.data(), n_, shift, k, inv_work_.data(), negatives, floor);
+  if (n_ == 30)
+    return dk::inverse_sym_inertia<30>(lapc_.data(), n_, shift, k, inv_work_.data(), max_negatives, floor);
+  return dk::inverse_sym_inertia<0>(lapc_.data(), n_, shift, k, inv_work_.data(), max_negatives, floor);
 }
 
 bool Decider::Impl::rank_one_inverse(double* k, int j, double den) noexcept {

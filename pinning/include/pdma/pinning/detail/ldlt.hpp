@@ -265,19 +265,19 @@ inline double inverse_iteration(const double* a, int n_runtime, double lower, bo
 /// The pivots go two at a time (P^{-1} from the 2 x 2 block's LDL^T), so each row is updated once per pair by two
 /// multiply-adds per entry: N^3 / 2 multiply-adds on contiguous row prefixes in N^2 / 4 row passes; a row whose
 /// H_iK is zero (most of them while the Laplacian's fill is low) is skipped. The pivots of the 2 x 2 LDL^T are those
-/// of A's, so by Sylvester's law of inertia A - shift I has as many negative eigenvalues as negative pivots. True
-/// iff exactly `negatives` pivots are negative and every pivot exceeds `floor` in magnitude (false at the first that
-/// breaks this). `work`: 2 N scratch.
+/// of A's, so by Sylvester's law of inertia A - shift I has as many negative eigenvalues as negative pivots. Returns
+/// that count, or -1 at the first pivot that is not above `floor` in magnitude or past `max_negatives` negative ones
+/// (b is then partly swept). `work`: 2 N scratch.
 template <int NN = 0>
-inline bool inverse_sym(const double* a, int n_runtime, double shift, double* b, double* work, int negatives,
-                        double floor) noexcept {
+inline int inverse_sym_inertia(const double* a, int n_runtime, double shift, double* b, double* work,
+                               int max_negatives, double floor) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < i; ++j) b[i * n + j] = a[i * n + j];
     b[i * n + i] = a[i * n + i] - shift;
   }
   int seen = 0;
-  const auto pivot_ok = [&](double d) { return std::abs(d) > floor && !(d < 0.0 && ++seen > negatives); };
+  const auto pivot_ok = [&](double d) { return std::abs(d) > floor && !(d < 0.0 && ++seen > max_negatives); };
   // t1_j, t2_j: row j of H_jK P^{-1} (zero at K, so that the row updates leave columns K alone).
   double* t1 = work;
   double* t2 = work + n;
@@ -286,11 +286,11 @@ inline bool inverse_sym(const double* a, int n_runtime, double shift, double* b,
   for (; k + 1 < n; k += 2) {
     const int l = k + 1;
     const double d1 = b[k * n + k];
-    if (!pivot_ok(d1)) return false;
+    if (!pivot_ok(d1)) return -1;
     const double inv1 = 1.0 / d1;
     const double r = b[l * n + k] * inv1;
     const double d2 = b[l * n + l] - r * b[l * n + k];
-    if (!pivot_ok(d2)) return false;
+    if (!pivot_ok(d2)) return -1;
     const double q11 = 1.0 / d2, q01 = -r * q11, q00 = inv1 + r * r * q11;  // P^{-1}
     for (int j = 0; j < n; ++j) {
       const double hk = h(j, k), hl = h(j, l);
@@ -314,7 +314,7 @@ inline bool inverse_sym(const double* a, int n_runtime, double shift, double* b,
   }
   if (k < n) {  // odd N: the last pivot alone
     const double d = b[k * n + k];
-    if (!pivot_ok(d)) return false;
+    if (!pivot_ok(d)) return -1;
     const double inv = 1.0 / d;
     for (int j = 0; j < k; ++j) t1[j] = b[k * n + j] * inv;
     for (int i = 0; i < k; ++i) {
@@ -326,12 +326,18 @@ inline bool inverse_sym(const double* a, int n_runtime, double shift, double* b,
     for (int j = 0; j < k; ++j) b[k * n + j] = t1[j];
     b[k * n + k] = -inv;
   }
-  if (seen != negatives) return false;
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < i; ++j) b[j * n + i] = b[i * n + j] = -b[i * n + j];
     b[i * n + i] = -b[i * n + i];
   }
-  return true;
+  return seen;
+}
+
+/// inverse_sym_inertia() with exactly `negatives` negative pivots: true iff the count is `negatives`.
+template <int NN = 0>
+inline bool inverse_sym(const double* a, int n_runtime, double shift, double* b, double* work, int negatives,
+                        double floor) noexcept {
+  return inverse_sym_inertia<NN>(a, n_runtime, shift, b, work, negatives, floor) == negatives;
 }
 
 /// inverse_sym() of a positive definite A - shift I: false unless every pivot is positive.
