@@ -192,7 +192,7 @@ class Decider::Impl {
   std::vector<std::vector<std::uint32_t>> subsets_;
   // Connected components of the current graph (labels, and the agents of each) for pruning the searches.
   std::vector<int> comp_, comp_stack_, comp_next_;
-  std::vector<std::uint64_t> adj_;  // N <= 64: row i's neighbours as bits (load_laplacian)
+  std::vector<std::uint64_t> adj_;  // N <= 64: row i's neighbours as bits (find_components)
   int n_comp_ = 0;
   // Decoding::guided_exact: the solver and its warm start (vectors reserved at construction).
   pinning::ExactSolver exact_;
@@ -280,6 +280,12 @@ void Decider::Impl::find_components() noexcept {
   n_comp_ = 0;
   if (n_ <= 64) {
     // Breadth-first on the adjacency bit rows, from the lowest agent not yet labelled (the labels of the search below).
+    for (int i = 0; i < n_; ++i) {
+      const double* row = lap_.data() + static_cast<std::size_t>(i) * n_;
+      std::uint64_t bits = 0;
+      for (int j = 0; j < n_; ++j) bits |= static_cast<std::uint64_t>(row[j] != 0.0) << j;
+      adj_[i] = bits & ~(std::uint64_t{1} << i);
+    }
     std::uint64_t unseen = n_ == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n_) - 1;
     while (unseen != 0) {
       std::uint64_t frontier = unseen & (~unseen + 1);
@@ -501,14 +507,6 @@ void Decider::Impl::load_laplacian(const float* v) {
       lap_[static_cast<std::size_t>(i) * n_ + j] = v[idx];
       lap_[static_cast<std::size_t>(j) * n_ + i] = v[idx];
     }
-  if (n_ <= 64) {
-    for (int i = 0; i < n_; ++i) {
-      const double* row = lap_.data() + static_cast<std::size_t>(i) * n_;
-      std::uint64_t bits = 0;
-      for (int j = 0; j < n_; ++j) bits |= static_cast<std::uint64_t>(row[j] != 0.0) << j;
-      adj_[i] = bits & ~(std::uint64_t{1} << i);
-    }
-  }
   evaluator_loaded_ = false;
   inv_loaded_[0] = inv_loaded_[1] = false;
 }
