@@ -8,16 +8,21 @@ target_include_directories(pdma_infer PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(pdma_infer PUBLIC cxx_std_20)
-# The dense kernels of Model::forward() (src/kernels/dense.hpp): the build's own flags, plus AVX2 and AVX-512
-# versions on x86-64 that Model picks at run time, so a portable build runs the wide kernel where the CPU has it.
-# -ffp-contract=off keeps every kernel's arithmetic the same (no fused multiply-add), hence bit-identical scores.
-target_sources(pdma_infer PRIVATE src/kernels/dense_generic.cpp)
+# The dense kernels of Model::forward() (src/kernels/dense.hpp) and the certified decoder's inverses
+# (src/kernels/inverse.hpp): the build's own flags, plus AVX2 and AVX-512 versions on x86-64 that Model picks at
+# run time (and the Decider with it), so a portable build runs the wide kernels where the CPU has them.
+# -ffp-contract=off keeps every kernel's arithmetic the same (no fused multiply-add), hence bit-identical results.
+target_sources(pdma_infer PRIVATE src/kernels/dense_generic.cpp src/kernels/inverse_generic.cpp)
 set(_pdma_kernel_flags $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
-set_source_files_properties(src/kernels/dense_generic.cpp PROPERTIES COMPILE_OPTIONS "${_pdma_kernel_flags}")
+set_source_files_properties(src/kernels/dense_generic.cpp src/kernels/inverse_generic.cpp
+  PROPERTIES COMPILE_OPTIONS "${_pdma_kernel_flags}")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILER_ID MATCHES "^(GNU|Clang)$")
-  target_sources(pdma_infer PRIVATE src/kernels/dense_avx2.cpp src/kernels/dense_avx512.cpp)
-  set_source_files_properties(src/kernels/dense_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;${_pdma_kernel_flags}")
-  set_source_files_properties(src/kernels/dense_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;${_pdma_kernel_flags}")
+  target_sources(pdma_infer PRIVATE src/kernels/dense_avx2.cpp src/kernels/dense_avx512.cpp
+    src/kernels/inverse_avx2.cpp src/kernels/inverse_avx512.cpp)
+  set_source_files_properties(src/kernels/dense_avx2.cpp src/kernels/inverse_avx2.cpp
+    PROPERTIES COMPILE_OPTIONS "-mavx2;${_pdma_kernel_flags}")
+  set_source_files_properties(src/kernels/dense_avx512.cpp src/kernels/inverse_avx512.cpp
+    PROPERTIES COMPILE_OPTIONS "-mavx512f;${_pdma_kernel_flags}")
   target_compile_definitions(pdma_infer PRIVATE PDMA_INFER_X86_KERNELS)
 endif()
 target_link_libraries(pdma_infer

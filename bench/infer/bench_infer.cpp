@@ -250,6 +250,20 @@ BENCHMARK(BM_CertifiedDecision30)
     ->Args({0, 0, 1024, 0})
     ->Args({0, 0, 0, 0});
 
+/// The default certified decision at N = 30 with each instruction set (0 generic, 1 avx2, 2 avx512) for the forward
+/// pass and the decoder's inverses (the same decisions, bit for bit).
+void BM_CertifiedDecisionKernel30(benchmark::State& state) {
+  const auto kernel = std::array{pdma::infer::ForwardKernel::generic, pdma::infer::ForwardKernel::avx2,
+                                 pdma::infer::ForwardKernel::avx512}[static_cast<std::size_t>(state.range(0))];
+  if (!pdma::infer::forward_kernel_supported(kernel)) {
+    state.SkipWithError("kernel not supported on this CPU");
+    return;
+  }
+  decide_loop(state, model30().with_forward_kernel(kernel), graphs30(), {});
+  state.SetLabel(std::string(pdma::infer::to_string(kernel)));
+}
+BENCHMARK(BM_CertifiedDecisionKernel30)->DenseRange(0, 2);
+
 void BM_RawDecision30(benchmark::State& state) {
   pdma::infer::DecideOptions o;
   o.decoding = pdma::infer::Decoding::raw;

@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "kernels/inverse.hpp"
 #include "pdma/core/error.hpp"
 #include "pdma/pinning/detail/ldlt.hpp"
 #include "pdma/pinning/solver.hpp"
@@ -49,9 +50,9 @@ double seconds_since(Clock::time_point t0) {
 
 namespace dk = pinning::detail;
 
-/// Above this many agents the add and drop passes of SchurTests decoding are Schur complements (one |U| x |U| LDL^T
-/// and a row per drop) instead of N x N LDL^T tests; at or below it the N x N tests are cheaper than forming B and
-/// the decisions stay those of the reference path bit for bit.
+/// Above this many agents the add and drop passes of SchurTests decoding run on K of the thresholded set (one sweep,
+/// a rank-one update per move: add_drop_k) or as Schur complements (add_drop_schur) instead of N x N LDL^T tests; at
+/// or below it the N x N tests are cheaper and the decisions stay those of the reference path bit for bit.
 constexpr int kSchurAddDropAgents = kNeighbourhoodSearchAgents;
 
 /// The swap search tests its swaps at s = lambda_min (1 + kSwapShift): a swap passes iff it raises lambda_min by
@@ -80,23 +81,6 @@ bool positive_definite(const double* lap, const std::uint8_t* pinned, int n_runt
 /// rho*: a lower bound on the cardinality that prunes the score-guided search.
 int eigenvalues_below(const double* lap, int n, double shift, double* a) noexcept {
   return std::max(0, dk::ldlt_factor<0, dk::Pivots::nonzero>(lap, n, shift, a));
-}
-
-/// y += A x for A symmetric (N x N, row-major) as a sum of A's rows, four per pass over y: independent multiply-adds
-/// across y instead of a serial dot product per entry (each y_i sums its terms in row order).
-void add_sym_times(const double* a, int n, const double* x, double* y) noexcept {
-  int j = 0;
-  for (; j + 3 < n; j += 4) {
-    const double* a0 = a + static_cast<std::size_t>(j) * n;
-    const double *a1 = a0 + n, *a2 = a1 + n, *a3 = a2 + n;
-    const double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
-    for (int i = 0; i < n; ++i) y[i] = (((y[i] + a0[i] * x0) + a1[i] * x1) + a2[i] * x2) + a3[i] * x3;
-  }
-  for (; j < n; ++j) {
-    const double* aj = a + static_cast<std::size_t>(j) * n;
-    const double xj = x[j];
-    for (int i = 0; i < n; ++i) y[i] += aj[i] * xj;
-  }
 }
 
 }  // namespace
@@ -207,6 +191,7 @@ class Decider::Impl {
   // inverses' input and scratch.
   std::vector<double> lapc_, inv_work_, binv_, binv2_, sfac_, swk_, spiv_;
   std::vector<double> kinv_;  // (L + C Psi_S - s I)^{-1} of the exchange and swap searches (mask_inverse)
+  detail::InverseKernels kern_;  // the sweep, rank-one update and K u, for the model's instruction set
   std::vector<double> pvec_;  // swap_search: the two rank-one terms of a swap's inverse (2 N)
   std::vector<double> kmu_;   // K at mu* while the swap search uses kinv_ at other shifts (swap_search)
   // kinv_ is K at mu* of the set k0_mask_ when k0_valid_ (k0_of(mask): of `mask`); any other write of kinv_ clears it.
@@ -377,7 +362,8 @@ double Decider::Impl::lambda_min(const std::uint8_t* mask) {
 
 Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_t max_batch)
     : model_(&model), options_(resolved(options, model.n_agents())), n_(model.n_agents()), d_(model.input_size()),
-      max_batch_(max_batch), evaluator_(model.n_agents(), model.decision()), exact_(model.decision()) {
+      max_batch_(max_batch), evaluator_(model.n_agents(), model.decision()), exact_(model.decision()),
+      kern_(detail::inverse_kernels(model.forward_kernel())) {
   if (options_.threshold >= 0.0f && !(options_.threshold > 0.0f && options_.threshold < 1.0f))
     throw std::invalid_argument("DecideOptions.threshold: expected a value in (0, 1) or < 0 for the model's, got " +
                                 std::to_string(options_.threshold));
@@ -561,9 +547,9 @@ struct Decider::Impl::SchurTests {
   }
 };
 
-/// Certified decoding from out.mask = the thresholded set: the add and drop passes (N x N LDL^T tests; Schur
-/// complements past kSchurAddDropAgents agents with SchurTests), then the
-/// score-guided searches with `tests` as the feasibility oracle:
+/// Certified decoding from out.mask = the thresholded set: the add and drop passes (N x N LDL^T tests; past
+/// kSchurAddDropAgents agents with SchurTests, on K of the thresholded set, or Schur complements where that is
+/// refused), then the score-guided searches with `tests` as the feasibility oracle:
 ///  - cardinality search: one pin fewer than the add/drop result, then fewer still while a set is found (never
 ///    below the proven lower bound, so a set of that size ends it: it is optimal); at each cardinality the subsets
 ///    of the top-ranked agents by rank sum, at most search_budget tests in all;
@@ -854,7 +840,8 @@ void Decider::Impl::split_by_score(const std::uint8_t* mask, int& m, int& np) no
 
 /// Exchange moves on a feasible set S (mask, `count` pins): a pin dropped, or two pins a, b dropped and an unpinned
 /// agent x pinned, while the result is feasible and above `lower`. K = (L + C Psi_S - mu* I)^{-1} (positive definite:
-/// S feasible; mask_inverse, again after each move), A = K^{-1}. By inertia additivity (Haynsworth), A - C V V^T has
+/// S feasible), A = K^{-1}: the one kept by add_drop_k() or the swap search when it is S's (k0_of), else swept
+/// (mask_inverse), and after each move updated by one or three rank-one steps (rank_one_inverse). By inertia additivity (Haynsworth), A - C V V^T has
 /// as many negative eigenvalues as Z = 1/C I - V^T K V: with V = e_a, S - a is feasible iff 1/C - K_aa > 0; with
 /// V = [e_a e_b] and det Z < 0 (one negative eigenvalue) S - a - b misses mu* by one eigenvalue, and pinning x
 /// repairs it iff 1/C + K'_xx < 0, K' = (A - C V V^T)^{-1} = K + K V Z^{-1} V^T K (Woodbury), so
@@ -938,15 +925,16 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
 }
 
 /// Swap moves for the rate at a fixed cardinality: S (mask) with lambda_min lambda_ (uncertified), at the shift
-/// s = lambda_ (1 + 1e-12) where S itself fails, so A = L + C Psi_S - s I has one negative eigenvalue when lambda_min
-/// is simple; K = A^{-1} (mask_inverse). S - a + x is A + C (e_x e_x^T - e_a e_a^T); with Q the 2 x 2
+/// s = lambda_ (1 + kSwapShift) where S itself fails, so A = L + C Psi_S - s I has one negative eigenvalue when
+/// lambda_min is simple; K = A^{-1} (mask_inverse). S - a + x is A + C (e_x e_x^T - e_a e_a^T); with Q the 2 x 2
 /// [[-1/C - K_xx, -K_xa], [-K_xa, 1/C - K_aa]], by inertia additivity (Haynsworth) it has as many negative
 /// eigenvalues as Q, so it passes at s (lambda_min > s) iff Q is positive definite: 1/C - K_aa > 0 and
 /// K'_xx = K_xx + K_xa^2 / (1/C - K_aa) < -1/C, K' = (A - C e_a e_a^T)^{-1} (Sherman-Morrison). Every swap of the
 /// set at once, O(|S| (N - |S|)) after the O(N^3 / 2) inverse. The swap with the most negative K'_xx (pinned agents
-/// in ascending score, then unpinned, first of ties) is made and lambda_ recomputed (inverse iteration from s), at
-/// most options_.rate_swaps times, and not after a swap that gained less than options_.swap_min_gain (relative).
-/// True when S changed.
+/// in ascending score, then unpinned, first of ties) is made and lambda_ recomputed by inverse iteration from s with
+/// the swapped set's inverse as K and two rank-one terms (lambda_by_k), at most options_.rate_swaps times, and not
+/// after a swap that gained less than options_.swap_min_gain (relative). K at mu* of S, when current, is carried
+/// through the swaps by rank-one updates (kmu_) for the exchange search that follows. True when S changed.
 bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
   const int n = n_;
   const double c = model_->decision().pinning_gain;
@@ -1027,7 +1015,7 @@ double Decider::Impl::lambda_by_k(const std::uint8_t* mask, double shift, int te
   double* w = vec_w_.data();
   for (int it = 0; it < 40; ++it) {
     for (int i = 0; i < n; ++i) w[i] = 0.0;
-    add_sym_times(k_inv, n, u, w);
+    kern_.add_sym_times(k_inv, n, u, w);
     for (int t = 0; t < terms; ++t) {
       const double* pt = p + static_cast<std::size_t>(t) * n;
       double z = 0.0;
@@ -1040,7 +1028,7 @@ double Decider::Impl::lambda_by_k(const std::uint8_t* mask, double shift, int te
     if (r <= 1e-6 * std::max(1.0, std::abs(rq))) {
       // u^T (L + C Psi_S) u (w is free now).
       for (int i = 0; i < n; ++i) w[i] = mask[i] ? c * u[i] : 0.0;
-      add_sym_times(lap_.data(), n, u, w);
+      kern_.add_sym_times(lap_.data(), n, u, w);
       double q = 0.0;
       for (int i = 0; i < n; ++i) q += u[i] * w[i];
       return q;
@@ -1062,9 +1050,7 @@ int Decider::Impl::mask_inverse_inertia(const std::uint8_t* mask, double shift, 
   for (int i = 0; i < n_; ++i) top = std::max(top, std::abs(lapc_[static_cast<std::size_t>(i) * n_ + i] - shift));
   const double floor = 4.0 * n_ * std::numeric_limits<double>::epsilon() * top;
   double* k = kinv_.data();
-  if (n_ == 30)
-    return dk::inverse_sym_inertia<30>(lapc_.data(), n_, shift, k, inv_work_.data(), max_negatives, floor);
-  return dk::inverse_sym_inertia<0>(lapc_.data(), n_, shift, k, inv_work_.data(), max_negatives, floor);
+  return (n_ == 30 ? kern_.sweep30 : kern_.sweep)(lapc_.data(), n_, shift, k, inv_work_.data(), max_negatives, floor);
 }
 
 bool Decider::Impl::rank_one_inverse(double* k, int j, double den) noexcept {
@@ -1073,8 +1059,7 @@ bool Decider::Impl::rank_one_inverse(double* k, int j, double den) noexcept {
   // rounding.
   const double kjj = k[static_cast<std::size_t>(j) * n_ + j];
   if (!(std::abs(den) > 1e-6 * (1.0 / model_->decision().pinning_gain + std::abs(kjj)))) return false;
-  if (n_ == 30) dk::rank_one_inverse<30>(k, n_, j, den, inv_work_.data());
-  else dk::rank_one_inverse<0>(k, n_, j, den, inv_work_.data());
+  (n_ == 30 ? kern_.rank_one30 : kern_.rank_one)(k, n_, j, den, inv_work_.data());
   return true;
 }
 

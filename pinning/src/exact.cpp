@@ -50,6 +50,7 @@
 #endif
 
 #include "pdma/pinning/detail/ldlt.hpp"
+#include "pdma/pinning/detail/tolerance.hpp"
 #include "pdma/pinning/solver.hpp"
 
 namespace pdma::pinning {

@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "pdma/pinning/detail/ldlt.hpp"
+#include "pdma/pinning/detail/tolerance.hpp"
 
 namespace pdma::pinning {
 

@@ -9,6 +9,7 @@
 
 #include "pdma/core/error.hpp"
 #include "pdma/pinning/detail/ldlt.hpp"
+#include "pdma/pinning/detail/tolerance.hpp"
 
 namespace pdma::pinning {
 

@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "pdma/pinning/detail/ldlt.hpp"
+#include "pdma/pinning/detail/tolerance.hpp"
 #include "pdma/pinning/graph.hpp"
 #include "pdma/pinning/rate.hpp"
 

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <span>
 #include <thread>
@@ -304,6 +306,35 @@ TEST(CertifiedDecoding, ExchangeSearchAfterTheSwapsLeavesNoClearMove) {
   }
   EXPECT_EQ(checked, 120u);
   EXPECT_GT(swapped, 20u);
+}
+
+TEST(CertifiedDecoding, DecisionsAreTheSameBitsOnEveryInstructionSet) {
+  // The decoder's inverses run on the model's instruction set (generic, AVX2, AVX-512 where this CPU has them): past
+  // 16 agents, with the N = 30 fixed-size kernels and the run-time-size ones (N = 20, 41), the same sets and
+  // bit-identical rates as the generic copy, with the searches on and off.
+  std::size_t compared = 0;
+  for (const int n : {30, 20, 41}) {
+    const Model model = test::random_model(n, {24}, 110 + n);
+    const Model generic = model.with_forward_kernel(ForwardKernel::generic);
+    for (const ForwardKernel k : {ForwardKernel::avx2, ForwardKernel::avx512}) {
+      if (!forward_kernel_supported(k)) continue;
+      const Model wide = model.with_forward_kernel(k);
+      for (const int swaps : {0, 4}) {
+        DecideOptions o;
+        o.rate_swaps = swaps;
+        Decider a(generic, o), b(wide, o);
+        for (const auto& g : graph_zoo(n, 60, 1000 + n)) {
+          const Decision& da = a.decide(g);
+          const Decision& db = b.decide(g);
+          ASSERT_EQ(da.pinning, db.pinning) << "n " << n << " " << to_string(k);
+          EXPECT_EQ(std::bit_cast<std::uint64_t>(da.rate), std::bit_cast<std::uint64_t>(db.rate)) << "n " << n;
+          EXPECT_EQ(da.feasible, db.feasible);
+          ++compared;
+        }
+      }
+    }
+  }
+  if (compared == 0) GTEST_SKIP() << "this CPU has neither AVX2 nor AVX-512";
 }
 
 TEST(CertifiedDecoding, SwapSearchStopsAfterASwapBelowTheMinimumGain) {

@@ -37,6 +37,7 @@
 #endif
 
 #include "pdma/pinning/detail/ldlt.hpp"
+#include "pdma/pinning/detail/tolerance.hpp"
 #include "exact_reference.hpp"
 
 namespace pdma::pinning::reference {

@@ -29,10 +29,10 @@ std::string_view to_string(Activation a) noexcept;
 /// Throws std::invalid_argument on an unknown name.
 Activation parse_activation(std::string_view name);
 
-/// Instruction set of forward()'s dense kernel. The kernels do the same float operations in the same order (no
-/// fused multiply-add), so their scores are bit-identical; a wider one is only faster. `automatic` (what every
-/// Model starts with) takes the widest this CPU runs: avx512, else avx2, else generic (the build's own flags; the
-/// only one off x86-64).
+/// Instruction set of forward()'s dense kernel, and of the certified decoder's inverses for a Decider on this
+/// Model. The kernels do the same operations in the same order (no fused multiply-add), so their scores and
+/// decisions are bit-identical; a wider one is only faster. `automatic` (what every Model starts with) takes the
+/// widest this CPU runs: avx512, else avx2, else generic (the build's own flags; the only one off x86-64).
 enum class ForwardKernel { automatic, generic, avx2, avx512 };
 
 std::string_view to_string(ForwardKernel k) noexcept;

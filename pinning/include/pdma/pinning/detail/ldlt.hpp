@@ -7,7 +7,8 @@
 // a[i N + j]) unless it says otherwise. A factor in Storage::rows keeps D on the diagonal and the unit lower factor
 // below it (L(i, q) at f[i N + q]); in Storage::columns the factor is stored by columns (L(i, q) at f[q N + i]) with
 // the pivots in a separate array. The template argument NN > 0 fixes N at compile time (the caller's n is then
-// ignored); NN = 0 reads it at run time. No kernel allocates.
+// ignored); NN = 0 reads it at run time. No kernel allocates, and the header needs only the standard library (the
+// tolerance of the feasibility test is in tolerance.hpp).
 #pragma once
 
 #include <algorithm>
@@ -16,16 +17,7 @@
 #include <limits>
 #include <utility>
 
-#include "pdma/pinning/rate.hpp"
-
 namespace pdma::pinning::detail {
-
-/// Relative tolerance of the feasibility test and of the tie rule: rate(S) >= rho* (1 - kRelTol) is feasible.
-inline constexpr double kRelTol = 1e-12;
-
-/// The shift of the feasibility test: mu* (1 - kRelTol), so that S is feasible iff L + C Psi_S - shift I is
-/// positive definite.
-inline double feasibility_shift(const RateParams& p) noexcept { return p.mu_star() * (1.0 - kRelTol); }
 
 /// Positive-definiteness test of the lower triangle of a row-major n x n matrix by a right-looking LDL^T
 /// elimination in place (overwritten): true iff every pivot is > 0; stops at the first that is not. No square roots
@@ -267,8 +259,9 @@ inline double inverse_iteration(const double* a, int n_runtime, double lower, bo
 /// H_iK is zero (most of them while the Laplacian's fill is low) is skipped. The pivots of the 2 x 2 LDL^T are those
 /// of A's, so by Sylvester's law of inertia A - shift I has as many negative eigenvalues as negative pivots. Returns
 /// that count, or -1 at the first pivot that is not above `floor` in magnitude or past `max_negatives` negative ones
-/// (b is then partly swept). `work`: 2 N scratch.
-template <int NN = 0>
+/// (b is then partly swept). `work`: 2 N scratch. `Isa` (here and in rank_one_inverse, add_sym_times) only makes an
+/// instantiation distinct: pdma::infer compiles a copy per instruction set with an internal tag type.
+template <int NN = 0, class Isa = void>
 inline int inverse_sym_inertia(const double* a, int n_runtime, double shift, double* b, double* work,
                                int max_negatives, double floor) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
@@ -277,7 +270,8 @@ inline int inverse_sym_inertia(const double* a, int n_runtime, double shift, dou
     b[i * n + i] = a[i * n + i] - shift;
   }
   int seen = 0;
-  const auto pivot_ok = [&](double d) { return std::abs(d) > floor && !(d < 0.0 && ++seen > max_negatives); };
+  // |d| > floor without a library call (a copy compiled for another instruction set must not emit one).
+  const auto pivot_ok = [&](double d) { return (d > floor || -d > floor) && !(d < 0.0 && ++seen > max_negatives); };
   // t1_j, t2_j: row j of H_jK P^{-1} (zero at K, so that the row updates leave columns K alone).
   double* t1 = work;
   double* t2 = work + n;
@@ -350,7 +344,7 @@ inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b,
 /// den = -1/sigma - K_jj (Sherman-Morrison; for a pin of gain C added sigma = C, removed sigma = -C). (k_i k_c) / den
 /// is the same product for (i, c) and (c, i), so K stays exactly symmetric. The caller guards den against
 /// cancellation (|den| small next to 1/|sigma| + |K_jj|). `work`: N scratch.
-template <int NN = 0>
+template <int NN = 0, class Isa = void>
 inline void rank_one_inverse(double* k, int n_runtime, int j, double den, double* work) noexcept {
   const int n = NN > 0 ? NN : n_runtime;
   for (int c = 0; c < n; ++c) work[c] = k[j * n + c];
@@ -360,6 +354,25 @@ inline void rank_one_inverse(double* k, int n_runtime, int j, double den, double
     if (ti == 0.0) continue;
     double* ki = k + i * n;
     for (int c = 0; c < n; ++c) ki[c] += (ti * work[c]) * scale;
+  }
+}
+
+/// y += A x for A symmetric (N x N, row-major) as a sum of A's rows, four per pass over y: independent multiply-adds
+/// across y instead of a serial dot product per entry (each y_i sums its terms in row order).
+template <int NN = 0, class Isa = void>
+inline void add_sym_times(const double* a, int n_runtime, const double* x, double* y) noexcept {
+  const int n = NN > 0 ? NN : n_runtime;
+  int j = 0;
+  for (; j + 3 < n; j += 4) {
+    const double* a0 = a + j * n;
+    const double *a1 = a0 + n, *a2 = a1 + n, *a3 = a2 + n;
+    const double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
+    for (int i = 0; i < n; ++i) y[i] = (((y[i] + a0[i] * x0) + a1[i] * x1) + a2[i] * x2) + a3[i] * x3;
+  }
+  for (; j < n; ++j) {
+    const double* aj = a + j * n;
+    const double xj = x[j];
+    for (int i = 0; i < n; ++i) y[i] += aj[i] * xj;
   }
 }
 

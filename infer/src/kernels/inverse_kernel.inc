@@ -1,0 +1,36 @@
+// One instruction set's copy of the decoder's double-precision kernels (inverse.hpp), included with
+// PDMA_INVERSE_NAME (the table's function name) defined. The templates are instantiated with a tag type of internal
+// linkage, so this file's copies (compiled with its own -m flags) never stand in for another file's, and their
+// bodies call no library function: a file compiled with -mavx512f must not emit an inline function the linker could
+// pick for the rest of the program.
+#include "inverse.hpp"
+
+#include "pdma/pinning/detail/ldlt.hpp"
+
+namespace pdma::infer::detail {
+namespace {
+
+struct Tag {};
+namespace dk = pinning::detail;
+
+int sweep30(const double* a, int n, double shift, double* b, double* work, int max_negatives, double floor) noexcept {
+  return dk::inverse_sym_inertia<30, Tag>(a, n, shift, b, work, max_negatives, floor);
+}
+int sweep(const double* a, int n, double shift, double* b, double* work, int max_negatives, double floor) noexcept {
+  return dk::inverse_sym_inertia<0, Tag>(a, n, shift, b, work, max_negatives, floor);
+}
+void rank_one30(double* k, int n, int j, double den, double* work) noexcept {
+  dk::rank_one_inverse<30, Tag>(k, n, j, den, work);
+}
+void rank_one(double* k, int n, int j, double den, double* work) noexcept {
+  dk::rank_one_inverse<0, Tag>(k, n, j, den, work);
+}
+void add_sym_times(const double* a, int n, const double* x, double* y) noexcept {
+  dk::add_sym_times<0, Tag>(a, n, x, y);
+}
+
+}  // namespace
+
+InverseKernels PDMA_INVERSE_NAME() noexcept { return {&sweep30, &sweep, &rank_one30, &rank_one, &add_sym_times}; }
+
+}  // namespace pdma::infer::detail
