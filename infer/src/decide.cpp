@@ -841,13 +841,13 @@ void Decider::Impl::split_by_score(const std::uint8_t* mask, int& m, int& np) no
 /// Exchange moves on a feasible set S (mask, `count` pins): a pin dropped, or two pins a, b dropped and an unpinned
 /// agent x pinned, while the result is feasible and above `lower`. K = (L + C Psi_S - mu* I)^{-1} (positive definite:
 /// S feasible), A = K^{-1}: the one kept by add_drop_k() or the swap search when it is S's (k0_of), else swept
-/// (mask_inverse), and after each move updated by one or three rank-one steps (rank_one_inverse). By inertia additivity (Haynsworth), A - C V V^T has
-/// as many negative eigenvalues as Z = 1/C I - V^T K V: with V = e_a, S - a is feasible iff 1/C - K_aa > 0; with
-/// V = [e_a e_b] and det Z < 0 (one negative eigenvalue) S - a - b misses mu* by one eigenvalue, and pinning x
-/// repairs it iff 1/C + K'_xx < 0, K' = (A - C V V^T)^{-1} = K + K V Z^{-1} V^T K (Woodbury), so
-/// K'_xx = K_xx + k_x^T Z^{-1} k_x with k_x = (K_xa, K_xb): every x at once, O(N - |S|) per pair. Pairs in
-/// ascending score of a then b, at most options_.exchange_pairs examined; x is the one with the most negative K'_xx.
-/// Verdicts up to rounding: the caller certifies the result. True when S changed.
+/// (mask_inverse), and after each move updated by one or three rank-one steps (rank_one_inverse). By inertia
+/// additivity (Haynsworth), A - C V V^T has as many negative eigenvalues as Z = 1/C I - V^T K V: with V = e_a, S - a
+/// is feasible iff 1/C - K_aa > 0; with V = [e_a e_b] and det Z < 0 (one negative eigenvalue) S - a - b misses mu* by
+/// one eigenvalue, and pinning x repairs it iff 1/C + K'_xx < 0, K' = (A - C V V^T)^{-1} = K + K V Z^{-1} V^T K
+/// (Woodbury), so K'_xx = K_xx + k_x^T Z^{-1} k_x with k_x = (K_xa, K_xb): every x at once, O(N - |S|) per pair.
+/// Pairs in ascending score of a then b, at most options_.exchange_pairs examined; x is the one with the most negative
+/// K'_xx. Verdicts up to rounding: the caller certifies the result. True when S changed.
 bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) noexcept {
   const int n = n_;
   const double ic = 1.0 / model_->decision().pinning_gain;
@@ -941,7 +941,7 @@ bool Decider::Impl::swap_search(std::uint8_t* mask) noexcept {
   int* u = list_u_.data();
   // K at mu* of the set (the exchange search's), kept in kmu_ through the swaps by rank-one updates: the exchange
   // search that follows starts from it instead of a sweep.
-  bool mu_current = k0_of(mask);
+  bool mu_current = options_.exchange_pairs > 0 && k0_of(mask);
   if (mu_current) std::swap(kinv_, kmu_);
   k0_valid_ = false;
   const double* k_inv = kinv_.data();
