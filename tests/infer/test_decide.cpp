@@ -49,6 +49,28 @@ pinning::PinSet without(const pinning::PinSet& s, int drop) {
   return r;
 }
 
+/// The largest lambda_min over the exchange neighbourhood of s (every single drop and every "two pins out, one other
+/// agent in"), each by an independent symmetric eigen-solve.
+double best_exchange(const pinning::Graph& g, const pinning::PinSet& s, double pinning_gain) {
+  std::vector<std::uint8_t> in(g.n_agents(), 0);
+  for (int x : s) in[x] = 1;
+  double best = -1.0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const pinning::PinSet one = without(s, s[i]);
+    best = std::max(best, pinning::lambda_min(g, one, pinning_gain));
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      const pinning::PinSet two = without(one, s[j]);
+      for (int x = 0; x < g.n_agents(); ++x) {
+        if (in[x]) continue;
+        pinning::PinSet t = two;
+        t.insert(std::upper_bound(t.begin(), t.end(), x), x);
+        best = std::max(best, pinning::lambda_min(g, t, pinning_gain));
+      }
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
 TEST(CertifiedDecoding, MeetsRhoStarOnTenThousandRandomGraphsIncludingDisconnected) {
@@ -189,22 +211,7 @@ TEST(CertifiedDecoding, ExchangeSearchAgreesWithABruteForceNeighbourhood) {
       ASSERT_TRUE(da.certified && db.certified);
       ASSERT_GE(pinning::lambda_min(g, db.pinning, params.pinning_gain), mu * (1 - 1e-9)) << pinning::graph_to_json(g);
       const pinning::PinSet& s = da.pinning;
-      std::vector<std::uint8_t> in(n, 0);
-      for (int x : s) in[x] = 1;
-      double best = -1.0;  // the largest lambda_min over the neighbourhood
-      for (std::size_t i = 0; i < s.size(); ++i) {
-        const pinning::PinSet one = without(s, s[i]);
-        best = std::max(best, pinning::lambda_min(g, one, params.pinning_gain));
-        for (std::size_t j = i + 1; j < s.size(); ++j) {
-          const pinning::PinSet two = without(one, s[j]);
-          for (int x = 0; x < n; ++x) {
-            if (in[x]) continue;
-            pinning::PinSet t = two;
-            t.insert(std::upper_bound(t.begin(), t.end(), x), x);
-            best = std::max(best, pinning::lambda_min(g, t, params.pinning_gain));
-          }
-        }
-      }
+      const double best = best_exchange(g, s, params.pinning_gain);
       if (best > mu * (1 + 1e-7)) {
         EXPECT_LT(db.pinning.size(), s.size()) << "n " << n << ": " << pinning::graph_to_json(g);
         ++improved;
@@ -283,24 +290,8 @@ TEST(CertifiedDecoding, ExchangeSearchAfterTheSwapsLeavesNoClearMove) {
       ASSERT_TRUE(da.certified);
       ASSERT_GE(pinning::lambda_min(g, da.pinning, params.pinning_gain), mu * (1 - 1e-9)) << pinning::graph_to_json(g);
       swapped += b.decide(g).pinning != da.pinning;
-      const pinning::PinSet& s = da.pinning;
-      std::vector<std::uint8_t> in(n, 0);
-      for (int x : s) in[x] = 1;
-      double best = -1.0;
-      for (std::size_t i = 0; i < s.size(); ++i) {
-        const pinning::PinSet one = without(s, s[i]);
-        best = std::max(best, pinning::lambda_min(g, one, params.pinning_gain));
-        for (std::size_t j = i + 1; j < s.size(); ++j) {
-          const pinning::PinSet two = without(one, s[j]);
-          for (int x = 0; x < n; ++x) {
-            if (in[x]) continue;
-            pinning::PinSet t = two;
-            t.insert(std::upper_bound(t.begin(), t.end(), x), x);
-            best = std::max(best, pinning::lambda_min(g, t, params.pinning_gain));
-          }
-        }
-      }
-      EXPECT_LT(best, mu * (1 + 1e-7)) << "n " << n << ": " << pinning::graph_to_json(g);
+      EXPECT_LT(best_exchange(g, da.pinning, params.pinning_gain), mu * (1 + 1e-7))
+          << "n " << n << ": " << pinning::graph_to_json(g);
       ++checked;
     }
   }
