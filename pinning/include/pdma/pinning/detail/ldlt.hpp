@@ -341,8 +341,8 @@ inline bool inverse_spd(const double* a, int n_runtime, double shift, double* b,
 }
 
 /// K = A^{-1} (N x N, row-major, symmetric) becomes (A + sigma e_j e_j^T)^{-1} = K + k k^T / den, k = K e_j and
-/// den = -1/sigma - K_jj (Sherman-Morrison; for a pin of gain C added sigma = C, removed sigma = -C). (k_i k_c) / den
-/// is the same product for (i, c) and (c, i), so K stays exactly symmetric. The caller guards den against
+/// den = -1/sigma - K_jj (Sherman-Morrison; for a pin of gain C added sigma = C, removed sigma = -C). Entry (i, c)
+/// gains (k_i k_c) (1 / den), the same product for (c, i), so K stays exactly symmetric. The caller guards den against
 /// cancellation (|den| small next to 1/|sigma| + |K_jj|). `work`: N scratch.
 template <int NN = 0, class Isa = void>
 inline void rank_one_inverse(double* k, int n_runtime, int j, double den, double* work) noexcept {
