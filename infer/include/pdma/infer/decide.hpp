@@ -61,15 +61,15 @@ struct DecideOptions {
   /// Exchange search past 16 agents, after the cardinality search: moves that drop one pin, or drop two and pin one
   /// other agent, keeping rho*, applied while one exists (never below the proven lower bound); the whole
   /// neighbourhood of a set is tested at once from K = (L + C Psi - mu* I)^{-1} (the inertia of a 1 x 1 or 2 x 2
-  /// block per move; K updated by rank-one steps after a move), a few microseconds at N = 30. At most this many pairs are examined in all (0 disables it;
-  /// ignored at N <= 16 and without schur_tests).
+  /// block per move; K updated by rank-one steps after a move), a few microseconds at N = 30. At most this many
+  /// pairs are examined in all (0 disables it; ignored at N <= 16 and without schur_tests).
   int exchange_pairs = 1024;
   /// Swap search past 16 agents, after the rate search: up to this many swaps (one pin for another agent) that raise
   /// lambda_min by more than 1e-6 of it, each the best of all swaps of the set by the inertia of a 2 x 2 block of K
-  /// just above the current lambda_min (one N x N inverse each), then the exchange search again (the drop pass when it is off); 0 disables
-  /// it; ignored at N <= 16 and without schur_tests. Past 16 agents these two searches find what the rank-window
-  /// searches above find and more: search_budget = rate_candidates = 0 is the faster setting there at nearly the same
-  /// quality (models/README.md, N = 30), and their default.
+  /// just above the current lambda_min (one N x N inverse each), then the exchange search again (the drop pass when
+  /// it is off); 0 disables it; ignored at N <= 16 and without schur_tests. Past 16 agents these two searches find
+  /// what the rank-window searches above find and more: search_budget = rate_candidates = 0 is the faster setting
+  /// there at nearly the same quality (models/README.md, N = 30), and their default.
   int rate_swaps = 4;
   /// The swap search also ends after a swap that raised lambda_min by less than this fraction of it (0: only at
   /// rate_swaps or at a local maximum). 0.005, chosen on the N = 30 tuning set (seed 3): cardinality-optimal 0.9767
