@@ -104,6 +104,10 @@ class Decider::Impl {
   void check_vector(const float* v) const;
   void load_laplacian(const float* v);
   void decode(const float* scores, Decision& out);
+  /// The thresholded set: agent i pinned iff its score is >= the threshold.
+  void threshold_mask(const float* scores, std::uint8_t* mask) const noexcept {
+    for (int i = 0; i < n_; ++i) mask[i] = scores[i] >= threshold_ ? 1 : 0;
+  }
   struct FullTests;
   struct SchurTests;
   template <class Tests>
@@ -566,7 +570,7 @@ bool Decider::Impl::decode_certified(Decision& out, Tests& tests) {
   if constexpr (Tests::schur) {
     if (n_ > kSchurAddDropAgents) {
       if (!add_drop_k(out, count)) {
-        for (int i = 0; i < n_; ++i) mask[i] = out.scores[i] >= threshold_ ? 1 : 0;
+        threshold_mask(out.scores.data(), mask);
         if (!add_drop_schur(out, count)) return false;
       }
       searched = true;
@@ -700,7 +704,7 @@ void Decider::Impl::decode(const float* scores, Decision& out) {
     order_[j] = i;
   }
   std::uint8_t* mask = out.mask.data();
-  for (int i = 0; i < n_; ++i) mask[i] = scores[i] >= threshold_ ? 1 : 0;
+  threshold_mask(scores, mask);
   out.repaired = false;
   out.certified = false;
   have_lambda_ = false;
@@ -709,7 +713,7 @@ void Decider::Impl::decode(const float* scores, Decision& out) {
     SchurTests tests{*this};
     if (decode_certified(out, tests)) return;
     // The fast tests could not be used or their result failed the final certificate: the reference decoder.
-    for (int i = 0; i < n_; ++i) mask[i] = scores[i] >= threshold_ ? 1 : 0;
+    threshold_mask(scores, mask);
     out.repaired = false;
     have_lambda_ = false;
   }
