@@ -81,6 +81,7 @@ class ExactSearch {
     complete_.assign(n_ + 1, 0);
     for (auto* v : {&d_, &x_, &y_}) v->resize(n_);
     sum_.resize(n_ + 1);
+    row_sum_.assign(n_ + 1, 0.0);
     s_.assign(n_, 0);
     best_.assign(n_, 0);
     comp_of_.assign(n_, -1);
@@ -122,6 +123,7 @@ class ExactSearch {
     for (int i = 0; i < n_; ++i) comp_last_[comp_of_[i]] = i;
     for (int i = 0; i < n_; ++i)  // the strict upper triangle of T_0 = L - t I
       for (int j = i + 1; j < n_; ++j) tmat(0)[idx(i, j)] = a_[idx(i, j)];
+    for (int j = 1; j < n_; ++j) row_sum_[0] += tmat(0)[idx(0, j)];
   }
 
   /// Stops the search (stopped() then true) once it has visited more than `node_limit` nodes (0 = no limit) or
@@ -296,7 +298,7 @@ class ExactSearch {
   }
 
   // A child of a node at depth i: agent i eliminated with pivot d > 0 (T_i(i, i), plus C when pinned), r the
-  // off-diagonal sum of row i of T_i (row_sum(i)). Its reciprocal pivot and the sum of T_{i+1}'s entries,
+  // off-diagonal sum of row i of T_i (row_sum_[i]). Its reciprocal pivot and the sum of T_{i+1}'s entries,
   // sum(T_i restricted to > i) - r^2 / d, are shared by the child's tests and its elimination (the same bits).
   struct Child {
     double d, inv, sum;
@@ -308,25 +310,41 @@ class ExactSearch {
   // i+1); completes T_i first if needed.
   template <bool Free = false>
   void eliminate(int i, const Child& ch) {
-    if (!complete_[i]) complete_rows<Free>(i);
-    const double* row = tmat(i) + idx(i, 0);
+    const double* row = tmat_row(i);
     const double* di = diag(i);
     double* dn = diag(i + 1);
     double* col = &lcol_[idx(i, 0)];
-    d_[i] = ch.d;
     const double inv = ch.inv;
     for (int j = i + 1; j < n_; ++j) {
       const double v = row[j];
       col[j] = v * inv;
       dn[j] = di[j] - v * col[j];
     }
+    finish_elimination<Free>(i, ch);
+  }
+
+  // The rest of eliminate() once agent i's factor column and T_{i+1}'s diagonal are formed.
+  template <bool Free>
+  void finish_elimination(int i, const Child& ch) {
+    if (!complete_[i]) complete_rows<Free>(i);
+    d_[i] = ch.d;
     if (i + 1 < n_) {
-      const double f = row[i + 1];
+      const double* col = &lcol_[idx(i, 0)];
+      const double f = tmat_row(i)[i + 1];
       const double* sr = tmat(i) + idx(i + 1, 0);
       double* o = tmat(i + 1) + idx(i + 1, 0);
-      if (Free && f == 0.0) std::copy(sr + i + 2, sr + n_, o + i + 2);
-      else
-        for (int l = i + 2; l < n_; ++l) o[l] = sr[l] - f * col[l];
+      // The row's off-diagonal sum as it is formed, in the order of a sum over the row (the same bits).
+      double r = 0.0;
+      if (Free && f == 0.0) {
+        std::copy(sr + i + 2, sr + n_, o + i + 2);
+        for (int l = i + 2; l < n_; ++l) r += sr[l];
+      } else {
+        for (int l = i + 2; l < n_; ++l) {
+          o[l] = sr[l] - f * col[l];
+          r += o[l];
+        }
+      }
+      row_sum_[i + 1] = r;
       complete_[i + 1] = 0;
     }
     sum_[i + 1] = ch.sum;
@@ -405,7 +423,7 @@ class ExactSearch {
     for (int i = 0; i < n_; ++i) {
       const double d = diag(i)[i] + (s_[i] ? c_ : 0.0);
       if (!(d > 0.0)) return i;
-      eliminate(i, child(i, d, row_sum(i)));
+      eliminate(i, child(i, d, row_sum_[i]));
     }
     return n_;
   }
@@ -510,38 +528,40 @@ class ExactSearch {
     cut_ = std::min(refactor_path(std::max(t_old, rho * (1.0 - kCollectWindow))), n_ - 1);
   }
 
-  // Necessary conditions for the trailing block after eliminating agent i as `ch` to complete to a positive
-  // definite matrix with `need` more pins among agents > i, from T_{i+1}'s diagonal and entry sum alone (computed
-  // exactly as eliminate() would), so that a child that fails them costs O(N), not a rank-one update:
+  // Eliminates agent i as `ch` (eliminate()) if the trailing block can still complete to a positive definite
+  // matrix with `need` more pins among agents > i; false, with nothing else done, if not. The necessary conditions
+  // come from T_{i+1}'s diagonal, formed as the look-ahead scans it, and its entry sum alone, so that a child that
+  // fails them costs O(N), not a rank-one update:
   //  - look-ahead: Schur-complement diagonals only fall as agents are eliminated, so an agent j with
   //    T_{i+1}(j, j) <= 0 can only be a positive pivot if pinned; more such agents than pins left, or one that a
   //    pin cannot lift, ends the branch;
   //  - Rayleigh quotient of T_{i+1} + C Psi at the all-ones vector: at most sum(T_{i+1}) + C * need, which must be
   //    positive.
-  bool child_viable(int i, const Child& ch, int need) const {
-    if (i + 1 == n_) return true;  // the child is a leaf
-    if (!(ch.sum + c_ * need > 0.0)) return false;
+  // A failing child leaves agent i's factor column and T_{i+1}'s diagonal partly written: only a later
+  // elimination of agent i reads them, and it writes them first.
+  template <bool Free>
+  bool eliminate_if_viable(int i, const Child& ch, int need) {
+    if (i + 1 < n_ && !(ch.sum + c_ * need > 0.0)) return false;
     const double* row = tmat_row(i);
     const double* di = diag(i);
+    double* dn = diag(i + 1);
+    double* col = &lcol_[idx(i, 0)];
     const double inv = ch.inv;
     int forced = 0;
     for (int j = i + 1; j < n_; ++j) {
       const double v = row[j];
-      const double djj = di[j] - v * (v * inv);
+      col[j] = v * inv;
+      const double djj = di[j] - v * col[j];
+      dn[j] = djj;
       if (djj <= 0.0) {
         if (djj + c_ <= 0.0 || ++forced > need) return false;
       }
     }
+    finish_elimination<Free>(i, ch);
     return true;
   }
-  // Row i of T_i and its off-diagonal sum.
+  // Row i of T_i (its off-diagonal sum: row_sum_[i]).
   const double* tmat_row(int i) const { return t_mats_.data() + static_cast<std::size_t>(i) * nn_ + idx(i, 0); }
-  double row_sum(int i) const {
-    const double* row = tmat_row(i);
-    double r = 0.0;
-    for (int j = i + 1; j < n_; ++j) r += row[j];
-    return r;
-  }
 
   // Called when nodes_ reaches next_check_ (never without a budget): true, with the search unwinding (cut_ < every
   // depth, as after a first feasible set), once the budget is spent; else schedules the next check.
@@ -575,7 +595,7 @@ class ExactSearch {
     return sum_[0] + c_ * k > 0.0;
   }
 
-  // Agents i.. with `used` pins so far; T_i is valid and passed child_viable / root_viable. The plain search
+  // Agents i.. with `used` pins so far; T_i is valid and passed eliminate_if_viable / root_viable. The plain search
   // (Free = false) takes the pin branch first, so k-sets are met in lexicographic order of their agent lists; the
   // collecting search (Free = true) the child with the larger Rayleigh slack (no order is needed: it replays).
   template <bool Free>
@@ -596,11 +616,10 @@ class ExactSearch {
     const bool must_pin = comp_last_[comp] == i && comp_pins_[comp] == 0;
     if constexpr (!Free) {
       if (need > 0 && di[i] + c_ > 0.0) {
-        const Child ch = child(i, di[i] + c_, row_sum(i));
-        if (child_viable(i, ch, need - 1)) {
+        const Child ch = child(i, di[i] + c_, row_sum_[i]);
+        if (eliminate_if_viable<false>(i, ch, need - 1)) {
           s_[i] = 1;
           ++comp_pins_[comp];
-          eliminate(i, ch);
           dfs<false>(i + 1, used + 1);
           --comp_pins_[comp];
           s_[i] = 0;
@@ -608,12 +627,11 @@ class ExactSearch {
           if (cut_ == i) cut_ = n_;
         }
       }
-      // T_i may have been refactored under a raised threshold inside the subtree (row i's sum is taken again).
+      // T_i may have been refactored under a raised threshold inside the subtree (row_sum_ with it).
       if (need < remaining && !must_pin && di[i] > 0.0) {
-        const Child ch = child(i, di[i], row_sum(i));
-        if (child_viable(i, ch, need)) {
+        const Child ch = child(i, di[i], row_sum_[i]);
+        if (eliminate_if_viable<false>(i, ch, need)) {
           s_[i] = 0;
-          eliminate(i, ch);
           dfs<false>(i + 1, used);
           if (cut_ == i) cut_ = n_;
         }
@@ -621,19 +639,17 @@ class ExactSearch {
     } else {
       // The child with the larger all-ones Rayleigh slack first (rule 3 of the cuts: sum(T_{i+1}) + C * pins
       // left): pinned iff r^2 > d (d + C), r the off-diagonal sum of row i of T_i and d = T_i(i, i).
-      const double t_entry = t_;
-      const double r = row_sum(i);
+      const double r = row_sum_[i];
       const bool pin_first = !(di[i] > 0.0) || r * r > di[i] * (di[i] + c_);
       for (int pass = 0; pass < 2; ++pass) {
-        // T_i may have been refactored under a raised threshold inside the first subtree (then r is recomputed).
-        const double rs = t_ == t_entry ? r : row_sum(i);
+        // T_i may have been refactored under a raised threshold inside the first subtree (row_sum_ with it).
+        const double rs = row_sum_[i];
         if ((pass == 0) == pin_first) {
           if (need > 0 && di[i] + c_ > 0.0) {
             const Child ch = child(i, di[i] + c_, rs);
-            if (child_viable(i, ch, need - 1)) {
+            if (eliminate_if_viable<true>(i, ch, need - 1)) {
               s_[i] = 1;
               ++comp_pins_[comp];
-              eliminate<true>(i, ch);
               dfs<true>(i + 1, used + 1);
               --comp_pins_[comp];
               s_[i] = 0;
@@ -643,9 +659,8 @@ class ExactSearch {
           }
         } else if (need < remaining && !must_pin && di[i] > 0.0) {
           const Child ch = child(i, di[i], rs);
-          if (child_viable(i, ch, need)) {
+          if (eliminate_if_viable<true>(i, ch, need)) {
             s_[i] = 0;
-            eliminate<true>(i, ch);
             dfs<true>(i + 1, used);
             if (cut_ < i) return;
             if (cut_ == i) cut_ = n_;
@@ -665,6 +680,7 @@ class ExactSearch {
   std::vector<std::uint8_t> complete_;  // complete_[i]: rows i+1.. of T_i formed (row i always is)
   std::vector<double> lcol_, d_; // LDL^T factor of M_S(t) along the current path: column i at lcol_[i N ..]
   std::vector<double> sum_;      // sum of all entries of T_i
+  std::vector<double> row_sum_;  // sum of row i of T_i right of the diagonal (formed with the row)
   std::vector<std::uint8_t> s_, best_;
   std::vector<int> comp_last_, comp_of_, comp_pins_;
   std::vector<double> x_, y_, w_, wcol_;  // vectors; N x N scratch (feasible(), polish())
