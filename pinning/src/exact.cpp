@@ -77,6 +77,7 @@ class ExactSearch {
     mu_feasible_ = detail::feasibility_shift(p);
     for (auto* v : {&a_, &lcol_, &w_, &wcol_}) v->resize(nn_);
     t_mats_.resize(nn_ * (n_ + 1));
+    rows_.assign(nn_ + n_, nullptr);
     diag_.resize(nn_ + n_);
     complete_.assign(n_ + 1, 0);
     for (auto* v : {&d_, &x_, &y_}) v->resize(n_);
@@ -123,7 +124,8 @@ class ExactSearch {
     for (int i = 0; i < n_; ++i) comp_last_[comp_of_[i]] = i;
     for (int i = 0; i < n_; ++i)  // the strict upper triangle of T_0 = L - t I
       for (int j = i + 1; j < n_; ++j) tmat(0)[idx(i, j)] = a_[idx(i, j)];
-    for (int j = 1; j < n_; ++j) row_sum_[0] += tmat(0)[idx(0, j)];
+    for (int i = 0; i < n_; ++i) row(0, i) = tmat(0) + idx(i, 0);
+    for (int j = 1; j < n_; ++j) row_sum_[0] += row(0, 0)[j];
   }
 
   /// Stops the search (stopped() then true) once it has visited more than `node_limit` nodes (0 = no limit) or
@@ -263,10 +265,12 @@ class ExactSearch {
 
   // T_0 = L - t I. T_i is the Schur complement of M_S(t) after eliminating agents 0..i-1; a pin on agent j >= i
   // only adds C to T_i(j, j), so T_i does not depend on pins of agents >= i. Storage: the diagonal T_i(j, j) in
-  // diag(i)[j]; the strict upper triangle row-major in tmat(i) (row j holds T_i(j, l) for l > j). A node at
-  // depth i needs only T_i's diagonal and row i (its children's tests and its own elimination); rows i+1.. are
-  // formed when the search descends from it (complete_rows), so a node whose children are all cut never pays
-  // for them.
+  // diag(i)[j]; the strict upper triangle by rows, row j at row(i, j) (T_i(j, l) at row(i, j)[l], l > j): in
+  // tmat(i), or in the collecting search where a row is T_{i-1}'s unchanged (agents i-1 and j not coupled), that
+  // row's storage. A row so shared is never rewritten while T_i is in use: T_{i-1} is formed anew only with a new
+  // T_i. A node at depth i needs only T_i's diagonal and row i (its children's tests and its own elimination);
+  // rows i+1.. are formed when the search descends from it (complete_rows), so a node whose children are all cut
+  // never pays for them.
   // T_0's off-diagonal part is L's whatever t (written once per graph, in reset()).
   void set_threshold(double t) {
     t_ = t;
@@ -281,19 +285,19 @@ class ExactSearch {
   template <bool Free>
   void complete_rows(int i) {
     complete_[i] = 1;
-    const double* src = tmat(i - 1);
     double* dst = tmat(i);
     const double* col = &lcol_[idx(i - 1, 0)];
-    const double* pivot_row = src + idx(i - 1, 0);
+    const double* pivot_row = row(i - 1, i - 1);
     for (int r = i + 1; r < n_; ++r) {
       const double f = pivot_row[r];
-      const double* sr = src + idx(r, 0);
-      double* o = dst + idx(r, 0);
-      if (Free && f == 0.0) {  // agents i-1, r not coupled: the row is unchanged (sr - 0 col = sr)
-        std::copy(sr + r + 1, sr + n_, o + r + 1);
+      const double* sr = row(i - 1, r);
+      if (Free && f == 0.0) {  // agents i-1, r not coupled: the row is unchanged (sr - 0 col = sr), shared
+        row(i, r) = sr;
         continue;
       }
+      double* o = dst + idx(r, 0);
       for (int l = r + 1; l < n_; ++l) o[l] = sr[l] - f * col[l];
+      row(i, r) = o;
     }
   }
 
@@ -310,13 +314,13 @@ class ExactSearch {
   // i+1); completes T_i first if needed.
   template <bool Free = false>
   void eliminate(int i, const Child& ch) {
-    const double* row = tmat_row(i);
+    const double* ri = row(i, i);
     const double* di = diag(i);
     double* dn = diag(i + 1);
     double* col = &lcol_[idx(i, 0)];
     const double inv = ch.inv;
     for (int j = i + 1; j < n_; ++j) {
-      const double v = row[j];
+      const double v = ri[j];
       col[j] = v * inv;
       dn[j] = di[j] - v * col[j];
     }
@@ -330,19 +334,20 @@ class ExactSearch {
     d_[i] = ch.d;
     if (i + 1 < n_) {
       const double* col = &lcol_[idx(i, 0)];
-      const double f = tmat_row(i)[i + 1];
-      const double* sr = tmat(i) + idx(i + 1, 0);
-      double* o = tmat(i + 1) + idx(i + 1, 0);
+      const double f = row(i, i)[i + 1];
+      const double* sr = row(i, i + 1);
       // The row's off-diagonal sum as it is formed, in the order of a sum over the row (the same bits).
       double r = 0.0;
       if (Free && f == 0.0) {
-        std::copy(sr + i + 2, sr + n_, o + i + 2);
+        row(i + 1, i + 1) = sr;
         for (int l = i + 2; l < n_; ++l) r += sr[l];
       } else {
+        double* o = tmat(i + 1) + idx(i + 1, 0);
         for (int l = i + 2; l < n_; ++l) {
           o[l] = sr[l] - f * col[l];
           r += o[l];
         }
+        row(i + 1, i + 1) = o;
       }
       row_sum_[i + 1] = r;
       complete_[i + 1] = 0;
@@ -542,14 +547,14 @@ class ExactSearch {
   template <bool Free>
   bool eliminate_if_viable(int i, const Child& ch, int need) {
     if (i + 1 < n_ && !(ch.sum + c_ * need > 0.0)) return false;
-    const double* row = tmat_row(i);
+    const double* ri = row(i, i);
     const double* di = diag(i);
     double* dn = diag(i + 1);
     double* col = &lcol_[idx(i, 0)];
     const double inv = ch.inv;
     int forced = 0;
     for (int j = i + 1; j < n_; ++j) {
-      const double v = row[j];
+      const double v = ri[j];
       col[j] = v * inv;
       const double djj = di[j] - v * col[j];
       dn[j] = djj;
@@ -560,8 +565,8 @@ class ExactSearch {
     finish_elimination<Free>(i, ch);
     return true;
   }
-  // Row i of T_i (its off-diagonal sum: row_sum_[i]).
-  const double* tmat_row(int i) const { return t_mats_.data() + static_cast<std::size_t>(i) * nn_ + idx(i, 0); }
+  // Row r of T_i (see set_threshold(); row i's off-diagonal sum: row_sum_[i]).
+  const double*& row(int i, int r) { return rows_[static_cast<std::size_t>(i) * n_ + r]; }
 
   // Called when nodes_ reaches next_check_ (never without a budget): true, with the search unwinding (cut_ < every
   // depth, as after a first feasible set), once the budget is spent; else schedules the next check.
@@ -676,6 +681,7 @@ class ExactSearch {
   std::vector<double> a_;        // L, row-major (both triangles)
   std::vector<Link> edges_;      // links u < v (Rayleigh quotients as sums of squares)
   std::vector<double> t_mats_;   // T_0..T_N along the current path, each N x N (strict upper triangle used)
+  std::vector<const double*> rows_;  // where row r of T_i is: rows_[i N + r] (row())
   std::vector<double> diag_;     // their diagonals, N values each
   std::vector<std::uint8_t> complete_;  // complete_[i]: rows i+1.. of T_i formed (row i always is)
   std::vector<double> lcol_, d_; // LDL^T factor of M_S(t) along the current path: column i at lcol_[i N ..]
