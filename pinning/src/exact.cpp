@@ -809,31 +809,32 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
       // links hold least, first. L is M_S(mu*) with every agent pinned at the density mu* / C that feasibility
       // needs on average (C (mu* / C) - mu* = 0). Measured against increasing degree and others in docs/pinning.md.
       thread_local std::vector<double> m;
-      thread_local std::vector<std::uint8_t> left;
+      thread_local std::vector<int> left;  // the agents not yet ordered, increasing
       perm_order.resize(static_cast<std::size_t>(n));
       m.assign(static_cast<std::size_t>(n) * n, 0.0);
-      left.assign(static_cast<std::size_t>(n), 1);
+      left.resize(static_cast<std::size_t>(n));
       for (int u = 0; u < n; ++u) {
+        left[u] = u;
         m[static_cast<std::size_t>(u) * n + u] = g.degree(u);
         for (int v = 0; v < n; ++v)
           if (g.has_edge(u, v)) m[static_cast<std::size_t>(u) * n + v] = -1.0;
       }
       for (int q = 0; q < n; ++q) {
-        int best = -1;
-        for (int v = 0; v < n; ++v)
-          if (left[v] && (best < 0 || m[static_cast<std::size_t>(v) * n + v] <
-                                          m[static_cast<std::size_t>(best) * n + best] - 1e-12))
-            best = v;
+        std::size_t at = 0;
+        for (std::size_t p = 1; p < left.size(); ++p)
+          if (m[static_cast<std::size_t>(left[p]) * n + left[p]] <
+              m[static_cast<std::size_t>(left[at]) * n + left[at]] - 1e-12)
+            at = p;
+        const int best = left[at];
         perm_order[q] = best;
-        left[best] = 0;
+        left.erase(left.begin() + static_cast<std::ptrdiff_t>(at));
         const double* rb = &m[static_cast<std::size_t>(best) * n];
         if (!(rb[best] > 0.0)) continue;  // the last agent of a component: no coupling left
-        for (int a = 0; a < n; ++a) {
+        for (int a : left) {
           double* ra = &m[static_cast<std::size_t>(a) * n];
-          if (!left[a] || ra[best] == 0.0) continue;
+          if (ra[best] == 0.0) continue;
           const double f = ra[best] / rb[best];
-          for (int b = 0; b < n; ++b)
-            if (left[b]) ra[b] -= f * rb[b];
+          for (int b : left) ra[b] -= f * rb[b];
         }
       }
       std::vector<int> pos(static_cast<std::size_t>(n));
