@@ -213,8 +213,9 @@ class Decider::Impl {
   bool inv_ok_[2] = {false, false};
   double inv_at_[2] = {0.0, 0.0};
   // Exchange search: K_xx over the unpinned agents U (xgd_) and K_xa per pinned agent a (xw_, row a: over U); the
-  // pinned agents in ascending score (xp_; the unpinned in list_u_: split_by_score, shared with the swap search).
-  std::vector<double> xw_, xgd_;
+  // pinned agents in ascending score (xp_; the unpinned in list_u_: split_by_score, shared with the swap search);
+  // a pair's repair scores over U (xh_).
+  std::vector<double> xw_, xgd_, xh_;
   std::vector<int> xp_;
   std::vector<std::uint32_t> comp_ranks_;  // per component: the window bits of its agents
   std::vector<std::uint8_t> comp_fixed_;   // per component: pinned below the window
@@ -431,6 +432,7 @@ Decider::Impl::Impl(const Model& model, const DecideOptions& options, std::size_
   fac_u_.assign(n_, -1);
   xw_.assign(amat_.size(), 0.0);
   xgd_.assign(n_, 0.0);
+  xh_.assign(n_, 0.0);
   xp_.assign(n_, 0);
   list_u_.assign(n_ + 1, 0);
   // Candidate subsets of the top-ranked agents, per cardinality, by rank sum (ties: the smaller bit pattern).
@@ -900,12 +902,7 @@ bool Decider::Impl::exchange_search(std::uint8_t* mask, int& count, int lower) n
         if (!(det < 0.0)) continue;  // two negative eigenvalues (or singular): no single pin repairs it
         const double inv = 1.0 / det;
         const double* wb = kw + j * m;
-        int pick = -1;
-        double hmin = -ic;
-        for (int k = m - 1; k >= 0; --k) {
-          const double h = kd[k] + (zbb * wa[k] * wa[k] + 2.0 * kab * wa[k] * wb[k] + zaa * wb[k] * wb[k]) * inv;
-          if (h < hmin) hmin = h, pick = k;
-        }
+        const int pick = kern_.exchange_pick(kd, wa, wb, m, zaa, zbb, kab, inv, -ic, xh_.data());
         if (pick >= 0) {
           const int b = xp_[j], x = u[pick];
           mask[a] = 0;

@@ -29,8 +29,21 @@ void add_sym_times(const double* a, int n, const double* x, double* y) noexcept 
   dk::add_sym_times<0, Tag>(a, n, x, y);
 }
 
+// The scores first (independent per k, so they vectorise), then the choice in the order of a scan from the last k.
+int exchange_pick(const double* __restrict kd, const double* __restrict wa, const double* __restrict wb, int m,
+                  double zaa, double zbb, double kab, double inv, double bound, double* __restrict h) noexcept {
+  for (int k = 0; k < m; ++k)
+    h[k] = kd[k] + (zbb * wa[k] * wa[k] + 2.0 * kab * wa[k] * wb[k] + zaa * wb[k] * wb[k]) * inv;
+  int pick = -1;
+  for (int k = m - 1; k >= 0; --k)
+    if (h[k] < bound) bound = h[k], pick = k;
+  return pick;
+}
+
 }  // namespace
 
-InverseKernels PDMA_INVERSE_NAME() noexcept { return {&sweep30, &sweep, &rank_one30, &rank_one, &add_sym_times}; }
+InverseKernels PDMA_INVERSE_NAME() noexcept {
+  return {&sweep30, &sweep, &rank_one30, &rank_one, &add_sym_times, &exchange_pick};
+}
 
 }  // namespace pdma::infer::detail
