@@ -92,15 +92,34 @@ void add_sym_times(const double* a, int n, const double* x, double* y) noexcept 
   dk::add_sym_times<0, Tag>(a, n, x, y);
 }
 
-// The scores first (independent per k, so they vectorise), then the choice in the order of a scan from the last k.
+// The scores (independent per k, so they vectorise), their least value below `bound` by a minimum over one vector
+// register's width (exact in any order; a NaN score is never chosen, as in a scan), then the last k that attains it.
+#if defined(__AVX512F__)
+constexpr int kPickWidth = 8;
+#elif defined(__AVX2__)
+constexpr int kPickWidth = 4;
+#else
+constexpr int kPickWidth = 2;
+#endif
 int exchange_pick(const double* __restrict kd, const double* __restrict wa, const double* __restrict wb, int m,
                   double zaa, double zbb, double kab, double inv, double bound, double* __restrict h) noexcept {
   for (int k = 0; k < m; ++k)
     h[k] = kd[k] + (zbb * wa[k] * wa[k] + 2.0 * kab * wa[k] * wb[k] + zaa * wb[k] * wb[k]) * inv;
-  int pick = -1;
-  for (int k = m - 1; k >= 0; --k)
-    if (h[k] < bound) bound = h[k], pick = k;
-  return pick;
+  typedef double V __attribute__((vector_size(8 * kPickWidth)));
+  V acc = V{} + bound;
+  int k = 0;
+  for (; k + kPickWidth <= m; k += kPickWidth) {
+    V v;
+    __builtin_memcpy(&v, h + k, sizeof v);
+    acc = v < acc ? v : acc;
+  }
+  double least = bound;
+  for (int q = 0; q < kPickWidth; ++q) least = acc[q] < least ? acc[q] : least;
+  for (; k < m; ++k) least = h[k] < least ? h[k] : least;
+  if (!(least < bound)) return -1;
+  for (k = m - 1; h[k] != least; --k) {
+  }
+  return k;
 }
 
 }  // namespace
