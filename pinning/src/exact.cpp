@@ -542,8 +542,8 @@ class ExactSearch {
   //    pin cannot lift, ends the branch;
   //  - Rayleigh quotient of T_{i+1} + C Psi at the all-ones vector: at most sum(T_{i+1}) + C * need, which must be
   //    positive.
-  // A failing child leaves agent i's factor column and T_{i+1}'s diagonal partly written: only a later
-  // elimination of agent i reads them, and it writes them first.
+  // A failing child leaves agent i's factor column and T_{i+1}'s diagonal partly written; they are read only below
+  // a passing elimination of agent i, which writes them first.
   template <bool Free>
   bool eliminate_if_viable(int i, const Child& ch, int need) {
     if (i + 1 < n_ && !(ch.sum + c_ * need > 0.0)) return false;

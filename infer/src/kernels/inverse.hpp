@@ -1,8 +1,8 @@
 // The certified decoder's double-precision kernels (pdma/pinning/detail/ldlt.hpp: the sweep that inverts
-// L + C Psi_S - s I and counts its negative pivots, the Sherman-Morrison update of an inverse, y += A x, and the exchange search's
-// scan of repairs), one copy per instruction set. Private to pdma::infer. The copies are compiled from the same templates with -ffp-contract=off
-// (no fused multiply-add) and only the vector width differs, so their results are bit-identical across instruction
-// sets and a wider copy is only faster.
+// L + C Psi_S - s I and counts its negative pivots, the Sherman-Morrison update of an inverse, y += A x; and the
+// exchange search's scan of repairs), one copy per instruction set. Private to pdma::infer. The copies are compiled
+// from the same templates with -ffp-contract=off (no fused multiply-add) and only the vector width differs, so their
+// results are bit-identical across instruction sets and a wider copy is only faster.
 #pragma once
 
 namespace pdma::infer {
