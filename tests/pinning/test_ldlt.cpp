@@ -113,8 +113,9 @@ void check_inverse(std::uint64_t seed) {
 }
 
 // inverse_sym between eigenvalues: at a shift with q eigenvalues of A below it (an eigen-solver's count), the sweep
-// succeeds when asked for q negative pivots and for no other count, gives the run-time-size bits at the fixed size,
-// and (A - shift I) B = I to rounding relative to |B|; a floor above every pivot refuses it.
+// succeeds when asked for q negative pivots and for no other count, gives the run-time-size bits at the fixed size
+// (and, N even, in its padded form), and (A - shift I) B = I to rounding relative to |B|; a floor above every pivot
+// refuses it.
 template <int NN>
 void check_indefinite_inverse(std::uint64_t seed) {
   const int n = NN;
@@ -136,6 +137,16 @@ void check_indefinite_inverse(std::uint64_t seed) {
     ASSERT_TRUE(detail::inverse_sym<0>(a.data(), n, shift, b0.data(), work.data(), q, 0.0)) << "q " << q;
     ASSERT_TRUE(detail::inverse_sym<NN>(a.data(), n, shift, b1.data(), work.data(), q, 0.0)) << "q " << q;
     EXPECT_TRUE(same_bits(b0, b1)) << "q " << q;
+    if constexpr (NN % 2 == 0) {  // the padded copy: the same count and bits, the same refusals
+      std::vector<double> b2(a.size());
+      EXPECT_EQ((detail::inverse_sym_inertia<NN, void, true>(a.data(), n, shift, b2.data(), nullptr, n, 1e300)), -1);
+      if (q > 0) {
+        EXPECT_EQ((detail::inverse_sym_inertia<NN, void, true>(a.data(), n, shift, b2.data(), nullptr, q - 1, 0.0)),
+                  -1);
+      }
+      ASSERT_EQ((detail::inverse_sym_inertia<NN, void, true>(a.data(), n, shift, b2.data(), nullptr, n, 0.0)), q);
+      EXPECT_TRUE(same_bits(b0, b2)) << "q " << q;
+    }
     double scale = 0.0;
     for (const double v : b1) scale = std::max(scale, std::abs(v));
     for (int i = 0; i < n; ++i)

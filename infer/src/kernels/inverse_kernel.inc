@@ -13,68 +13,10 @@ namespace {
 struct Tag {};
 namespace dk = pinning::detail;
 
-#if defined(__AVX2__)
-// dk::inverse_sym_inertia for an even N fixed at compile time, for 4- and 8-wide vectors: the same operations on
-// the lower triangle in the same order (the same bits), on a copy whose rows are padded to a multiple of 8 entries,
-// so each row update runs over whole 8-entry blocks (the entries right of the diagonal it also writes are never
-// read), and the pivot columns gathered into contiguous arrays first. `work` unused; b untouched on refusal.
-template <int NN>
-int sweep_padded(const double* a, double shift, double* b, int max_negatives, double floor) noexcept {
-  static_assert(NN > 0 && NN % 2 == 0);
-  constexpr int n = NN, S = (NN + 7) / 8 * 8;
-  alignas(64) double h[NN * S];
-  alignas(64) double ck[S], cl[S], t1[S], t2[S];
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < S; ++j) h[i * S + j] = j < i ? a[i * n + j] : 0.0;
-    h[i * S + i] = a[i * n + i] - shift;
-  }
-  for (int j = n; j < S; ++j) ck[j] = cl[j] = 0.0;
-  int seen = 0;
-  const auto pivot_ok = [&](double d) { return (d > floor || -d > floor) && !(d < 0.0 && ++seen > max_negatives); };
-  for (int k = 0; k < n; k += 2) {
-    const int l = k + 1;
-    const double d1 = h[k * S + k];
-    if (!pivot_ok(d1)) return -1;
-    const double inv1 = 1.0 / d1;
-    const double r = h[l * S + k] * inv1;
-    const double d2 = h[l * S + l] - r * h[l * S + k];
-    if (!pivot_ok(d2)) return -1;
-    const double q11 = 1.0 / d2, q01 = -r * q11, q00 = inv1 + r * r * q11;  // P^{-1}
-    // Columns k and l of the symmetric H (its lower triangle read by rows left of the block, by columns below).
-    for (int j = 0; j < k; ++j) ck[j] = h[k * S + j], cl[j] = h[l * S + j];
-    ck[k] = h[k * S + k], cl[k] = ck[l] = h[l * S + k], cl[l] = h[l * S + l];
-    for (int j = l + 1; j < n; ++j) ck[j] = h[j * S + k], cl[j] = h[j * S + l];
-    for (int j = 0; j < S; ++j) {
-      t1[j] = q00 * ck[j] + q01 * cl[j];
-      t2[j] = q01 * ck[j] + q11 * cl[j];
-    }
-    t1[k] = t1[l] = t2[k] = t2[l] = 0.0;
-    for (int i = 0; i < n; ++i) {
-      if (i == k || i == l) continue;
-      double* hi = h + i * S;
-      const double m1 = ck[i], m2 = cl[i];
-      if (m1 == 0.0 && m2 == 0.0) continue;
-      for (int j0 = 0; j0 <= i; j0 += 8)
-        for (int j = j0; j < j0 + 8; ++j) hi[j] -= m1 * t1[j] + m2 * t2[j];
-    }
-    for (int j = 0; j < k; ++j) h[k * S + j] = t1[j], h[l * S + j] = t2[j];
-    for (int j = l + 1; j < n; ++j) h[j * S + k] = t1[j], h[j * S + l] = t2[j];
-    h[k * S + k] = -q00;
-    h[l * S + k] = -q01;
-    h[l * S + l] = -q11;
-  }
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < i; ++j) b[j * n + i] = b[i * n + j] = -h[i * S + j];
-    b[i * n + i] = -h[i * S + i];
-  }
-  return seen;
-}
-#endif
-
 int sweep30(const double* a, int n, double shift, double* b, double* work, int max_negatives, double floor) noexcept {
+  // 4- and 8-wide vectors: on rows padded to whole 8-entry blocks (the same bits).
 #if defined(__AVX2__)
-  (void)n, (void)work;
-  return sweep_padded<30>(a, shift, b, max_negatives, floor);
+  return dk::inverse_sym_inertia<30, Tag, true>(a, n, shift, b, work, max_negatives, floor);
 #else
   return dk::inverse_sym_inertia<30, Tag>(a, n, shift, b, work, max_negatives, floor);
 #endif

@@ -259,70 +259,104 @@ inline double inverse_iteration(const double* a, int n_runtime, double lower, bo
 /// H_iK is zero (most of them while the Laplacian's fill is low) is skipped. The pivots of the 2 x 2 LDL^T are those
 /// of A's, so by Sylvester's law of inertia A - shift I has as many negative eigenvalues as negative pivots. Returns
 /// that count, or -1 at the first pivot that is not above `floor` in magnitude or past `max_negatives` negative ones
-/// (b is then partly swept). `work`: 2 N scratch. `Isa` (here and in rank_one_inverse, add_sym_times) only makes an
-/// instantiation distinct: pdma::infer compiles a copy per instruction set with an internal tag type.
-template <int NN = 0, class Isa = void>
+/// (b is then partly swept, or with Padded untouched). `work`: 2 N scratch (unused with Padded). `Isa` (here and in
+/// rank_one_inverse, add_sym_times) only makes an instantiation distinct: pdma::infer compiles a copy per
+/// instruction set with an internal tag type. Padded (an even NN > 0, for 4- and 8-wide vectors): the same
+/// operations in the same order (the same bits) on a copy whose rows are padded to a multiple of 8 entries, so each
+/// row update runs over whole 8-entry blocks (the entries right of the diagonal it also writes are never read), with
+/// the pivot columns gathered into contiguous arrays first.
+template <int NN = 0, class Isa = void, bool Padded = false>
 inline int inverse_sym_inertia(const double* a, int n_runtime, double shift, double* b, double* work,
                                int max_negatives, double floor) noexcept {
+  static_assert(!Padded || (NN > 0 && NN % 2 == 0), "the padded sweep needs an even N fixed at compile time");
   const int n = NN > 0 ? NN : n_runtime;
+  constexpr int kPad = Padded ? (NN + 7) / 8 * 8 : 1;
+  // H's storage: b itself (row stride N), or the padded copy (row stride kPad).
+  [[maybe_unused]] alignas(64) double pad[Padded ? NN * kPad : 1];
+  [[maybe_unused]] alignas(64) double cols[Padded ? 4 * kPad : 1];
+  double* const hm = Padded ? pad : b;
+  const int s = Padded ? kPad : n;
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < i; ++j) b[i * n + j] = a[i * n + j];
-    b[i * n + i] = a[i * n + i] - shift;
+    for (int j = 0; j < i; ++j) hm[i * s + j] = a[i * n + j];
+    if constexpr (Padded)
+      for (int j = i + 1; j < s; ++j) hm[i * s + j] = 0.0;
+    hm[i * s + i] = a[i * n + i] - shift;
   }
   int seen = 0;
   // |d| > floor without a library call (a copy compiled for another instruction set must not emit one).
   const auto pivot_ok = [&](double d) { return (d > floor || -d > floor) && !(d < 0.0 && ++seen > max_negatives); };
-  // t1_j, t2_j: row j of H_jK P^{-1} (zero at K, so that the row updates leave columns K alone).
-  double* t1 = work;
-  double* t2 = work + n;
-  const auto h = [&](int i, int j) { return i >= j ? b[i * n + j] : b[j * n + i]; };
+  // t1_j, t2_j: row j of H_jK P^{-1} (zero at K, so that the row updates leave columns K alone); ck, cl: columns
+  // k and l of the symmetric H (Padded).
+  double* t1 = Padded ? cols : work;
+  double* t2 = Padded ? cols + kPad : work + n;
+  [[maybe_unused]] double* const ck = Padded ? cols + 2 * kPad : nullptr;
+  [[maybe_unused]] double* const cl = Padded ? cols + 3 * kPad : nullptr;
+  if constexpr (Padded)
+    for (int j = n; j < s; ++j) ck[j] = cl[j] = 0.0;
+  const auto h = [&](int i, int j) { return i >= j ? hm[i * s + j] : hm[j * s + i]; };
   int k = 0;
   for (; k + 1 < n; k += 2) {
     const int l = k + 1;
-    const double d1 = b[k * n + k];
+    const double d1 = hm[k * s + k];
     if (!pivot_ok(d1)) return -1;
     const double inv1 = 1.0 / d1;
-    const double r = b[l * n + k] * inv1;
-    const double d2 = b[l * n + l] - r * b[l * n + k];
+    const double r = hm[l * s + k] * inv1;
+    const double d2 = hm[l * s + l] - r * hm[l * s + k];
     if (!pivot_ok(d2)) return -1;
     const double q11 = 1.0 / d2, q01 = -r * q11, q00 = inv1 + r * r * q11;  // P^{-1}
-    for (int j = 0; j < n; ++j) {
-      const double hk = h(j, k), hl = h(j, l);
-      t1[j] = q00 * hk + q01 * hl;
-      t2[j] = q01 * hk + q11 * hl;
+    if constexpr (Padded) {
+      // H's lower triangle read by rows left of the block, by columns below it.
+      for (int j = 0; j < k; ++j) ck[j] = hm[k * s + j], cl[j] = hm[l * s + j];
+      ck[k] = hm[k * s + k], cl[k] = ck[l] = hm[l * s + k], cl[l] = hm[l * s + l];
+      for (int j = l + 1; j < n; ++j) ck[j] = hm[j * s + k], cl[j] = hm[j * s + l];
+      for (int j = 0; j < s; ++j) {
+        t1[j] = q00 * ck[j] + q01 * cl[j];
+        t2[j] = q01 * ck[j] + q11 * cl[j];
+      }
+    } else {
+      for (int j = 0; j < n; ++j) {
+        const double hk = h(j, k), hl = h(j, l);
+        t1[j] = q00 * hk + q01 * hl;
+        t2[j] = q01 * hk + q11 * hl;
+      }
     }
     t1[k] = t1[l] = t2[k] = t2[l] = 0.0;
     // Rows k and l are rewritten below; m1 = H_ik, m2 = H_il are read before row i changes.
     for (int i = 0; i < n; ++i) {
       if (i == k || i == l) continue;
-      double* bi = b + i * n;
-      const double m1 = h(i, k), m2 = h(i, l);
+      double* hi = hm + i * s;
+      const double m1 = Padded ? ck[i] : h(i, k), m2 = Padded ? cl[i] : h(i, l);
       if (m1 == 0.0 && m2 == 0.0) continue;
-      for (int j = 0; j <= i; ++j) bi[j] -= m1 * t1[j] + m2 * t2[j];
+      if constexpr (Padded) {
+        for (int j0 = 0; j0 <= i; j0 += 8)
+          for (int j = j0; j < j0 + 8; ++j) hi[j] -= m1 * t1[j] + m2 * t2[j];
+      } else {
+        for (int j = 0; j <= i; ++j) hi[j] -= m1 * t1[j] + m2 * t2[j];
+      }
     }
-    for (int j = 0; j < k; ++j) b[k * n + j] = t1[j], b[l * n + j] = t2[j];
-    for (int j = l + 1; j < n; ++j) b[j * n + k] = t1[j], b[j * n + l] = t2[j];
-    b[k * n + k] = -q00;
-    b[l * n + k] = -q01;
-    b[l * n + l] = -q11;
+    for (int j = 0; j < k; ++j) hm[k * s + j] = t1[j], hm[l * s + j] = t2[j];
+    for (int j = l + 1; j < n; ++j) hm[j * s + k] = t1[j], hm[j * s + l] = t2[j];
+    hm[k * s + k] = -q00;
+    hm[l * s + k] = -q01;
+    hm[l * s + l] = -q11;
   }
-  if (k < n) {  // odd N: the last pivot alone
-    const double d = b[k * n + k];
+  if (k < n) {  // odd N (never Padded): the last pivot alone
+    const double d = hm[k * s + k];
     if (!pivot_ok(d)) return -1;
     const double inv = 1.0 / d;
-    for (int j = 0; j < k; ++j) t1[j] = b[k * n + j] * inv;
+    for (int j = 0; j < k; ++j) t1[j] = hm[k * s + j] * inv;
     for (int i = 0; i < k; ++i) {
-      double* bi = b + i * n;
-      const double m = b[k * n + i];
+      double* hi = hm + i * s;
+      const double m = hm[k * s + i];
       if (m == 0.0) continue;
-      for (int j = 0; j <= i; ++j) bi[j] -= m * t1[j];
+      for (int j = 0; j <= i; ++j) hi[j] -= m * t1[j];
     }
-    for (int j = 0; j < k; ++j) b[k * n + j] = t1[j];
-    b[k * n + k] = -inv;
+    for (int j = 0; j < k; ++j) hm[k * s + j] = t1[j];
+    hm[k * s + k] = -inv;
   }
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < i; ++j) b[j * n + i] = b[i * n + j] = -b[i * n + j];
-    b[i * n + i] = -b[i * n + i];
+    for (int j = 0; j < i; ++j) b[j * n + i] = b[i * n + j] = -hm[i * s + j];
+    b[i * n + i] = -hm[i * s + i];
   }
   return seen;
 }
