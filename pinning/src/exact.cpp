@@ -122,6 +122,20 @@ class ExactSearch {
       ++n_comp_;
     }
     for (int i = 0; i < n_; ++i) comp_last_[comp_of_[i]] = i;
+    // Twins: agents with the same neighbours (not linked) or the same closed neighbourhoods (linked). Exchanging
+    // two twins is an automorphism of the graph, so it maps a set to one with the same lambda_min. Each twin
+    // class is chained in the agents' order (twin_prev_); see dfs() for how the search uses it.
+    twin_prev_.assign(n_, -1);
+    for (int i = 0; i < n_; ++i) {
+      const std::uint64_t bi = std::uint64_t{1} << i;
+      for (int j = i - 1; j >= 0; --j) {
+        const std::uint64_t bj = std::uint64_t{1} << j;
+        if (nbr[j] == nbr[i] || (nbr[j] | bj) == (nbr[i] | bi)) {
+          twin_prev_[i] = j;
+          break;
+        }
+      }
+    }
     for (int i = 0; i < n_; ++i)  // the strict upper triangle of T_0 = L - t I
       for (int j = i + 1; j < n_; ++j) tmat(0)[idx(i, j)] = a_[idx(i, j)];
     for (int i = 0; i < n_; ++i) row(0, i) = tmat(0) + idx(i, 0);
@@ -157,6 +171,13 @@ class ExactSearch {
       k += std::max(1, static_cast<int>(std::ceil(q)));
     }
     return std::min(k, n_);
+  }
+
+  /// Keeps the twin order (dfs()) only where it agrees with `ids` (ids[q]: the agent id of position q), so that
+  /// the set of each orbit that the search reaches is the one first in agent ids.
+  void order_twins_by(const std::vector<int>& ids) {
+    for (int i = 0; i < n_; ++i)
+      if (twin_prev_[i] >= 0 && ids[twin_prev_[i]] > ids[i]) twin_prev_[i] = -1;
   }
 
   /// Searches the k-sets; true when one is feasible (then best_set() / best_lambda() hold the optimum of size k).
@@ -619,8 +640,14 @@ class ExactSearch {
     const int comp = comp_of_[i];
     // The last agent of a component without a pin must be pinned (a component without a pin has lambda = 0).
     const bool must_pin = comp_last_[comp] == i && comp_pins_[comp] == 0;
+    // Twins are pinned in their order: agent i only if its previous twin is. That leaves every orbit of the twin
+    // exchanges its lexicographically first set (in agent ids; the collecting search's order keeps twins in id
+    // order, ExactSolver::solve_impl), and cuts only sets that tie with an earlier one. Such a set never replaces
+    // the incumbent (a record must be better by the tie tolerance), so records, thresholds and results are those
+    // of the search without the cut.
+    const bool may_pin = twin_prev_[i] < 0 || s_[twin_prev_[i]];
     if constexpr (!Free) {
-      if (need > 0 && di[i] + c_ > 0.0) {
+      if (need > 0 && may_pin && di[i] + c_ > 0.0) {
         const Child ch = child(i, di[i] + c_, row_sum_[i]);
         if (eliminate_if_viable<false>(i, ch, need - 1)) {
           s_[i] = 1;
@@ -650,7 +677,7 @@ class ExactSearch {
         // T_i may have been refactored under a raised threshold inside the first subtree (row_sum_ with it).
         const double rs = row_sum_[i];
         if ((pass == 0) == pin_first) {
-          if (need > 0 && di[i] + c_ > 0.0) {
+          if (need > 0 && may_pin && di[i] + c_ > 0.0) {
             const Child ch = child(i, di[i] + c_, rs);
             if (eliminate_if_viable<true>(i, ch, need - 1)) {
               s_[i] = 1;
@@ -689,6 +716,7 @@ class ExactSearch {
   std::vector<double> row_sum_;  // sum of row i of T_i right of the diagonal (formed with the row)
   std::vector<std::uint8_t> s_, best_;
   std::vector<int> comp_last_, comp_of_, comp_pins_;
+  std::vector<int> twin_prev_;  // the previous member of agent i's twin class, -1 if none
   std::vector<double> x_, y_, w_, wcol_;  // vectors; N x N scratch (feasible(), polish())
   int n_comp_ = 0;
   int k_ = 0;
@@ -844,6 +872,9 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
         for (int v = u + 1; v < n; ++v)
           if (g.has_edge(u, v)) h.add_edge(pos[u], pos[v]);
       perm->reset(h, params_);
+      // Twins have the same Schur diagonals bit for bit (the reduction treats them alike), so the scan above
+      // orders them by id; the call keeps the twin cut sound without relying on it.
+      perm->order_twins_by(perm_order);
     }
     const std::int64_t limit = budget_.node_limit > 0 ? std::max<std::int64_t>(1, budget_.node_limit - search.nodes()) : 0;
     perm->set_budget(limit, budget_.time_limit_s, t0);

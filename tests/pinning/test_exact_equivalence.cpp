@@ -1,7 +1,8 @@
 // The library's exact solver against the reference copy of the solver before the N = 20-40 speed work
 // (tests/pinning/reference): on graphs of the generator's distribution (WS(N, 4, 0.2) disruption paths incl. the
 // first disconnected graph), ER graphs and symmetric graphs with many ties, the same set, cardinality, flags and
-// cardinality lower bound, and lambda_min within 1e-12 relative. The large comparisons (thousands of graphs per N)
+// cardinality lower bound, and lambda_min within 1e-12 relative. Graphs with twin agents (which the collecting
+// search enumerates one set per orbit of, putting the others back) are compared as well. The large comparisons (thousands of graphs per N)
 // are run with the exact_equivalence program (docs/pinning.md).
 #include <gtest/gtest.h>
 
@@ -73,4 +74,40 @@ TEST(ExactEquivalence, SymmetricGraphsWithTies) {
     for (const Graph& g : gs)
       for (const RateParams& p : ps) expect_same(g, p, "symmetric N=" + std::to_string(n));
   }
+}
+
+// Twins (agents with the same neighbours, or the same closed neighbourhoods), which both searches pin only in
+// their order: three leaves of one hub on a WS graph, two linked agents with the same two neighbours or two isolated
+// agents, along the disruption paths (whose link failures make more twins), and K_{3, N-3} (two classes). N = 12
+// is the plain search, N = 17-23 the collecting one.
+TEST(ExactEquivalence, GraphsWithTwins) {
+  const RateParams ps[] = {RateParams(30.0, 1.0, 10.0), RateParams(30.0, 0.5, 5.0), RateParams(30.0, 1.0, 4.0)};
+  int cases = 0;
+  for (int n : {12, 17, 20, 23}) {
+    for (std::uint64_t t = 0; t < 8; ++t) {
+      Rng rng(derive_seed(93, {static_cast<std::uint64_t>(n), t}));
+      const int core = n - 5;
+      const Graph ws = connected_watts_strogatz(core, 4, 0.2, rng);
+      Graph g(n);
+      for (int u = 0; u < core; ++u)
+        for (int v = u + 1; v < core; ++v)
+          if (ws.has_edge(u, v)) g.add_edge(u, v);
+      const int hub = static_cast<int>(t) % core, hub2 = (hub + core / 2) % core;
+      for (int q = core; q < core + 3; ++q) g.add_edge(hub, q);  // three false twins (leaves of one hub)
+      // Two adjacent agents with the same neighbours (true twins), or two isolated agents (false twins).
+      if (t % 2 == 0) {
+        g.add_edge(core + 3, core + 4);
+        for (int q : {core + 3, core + 4}) g.add_edge(hub2, q), g.add_edge((hub2 + 1) % core, q);
+      }
+      for (const Graph& h : disruption_sequence(g, rng, true)) {
+        expect_same(h, ps[cases % 3], "twins N=" + std::to_string(n));
+        ++cases;
+      }
+    }
+    Graph kb(n);  // K_{3, N-3}: two twin classes, orbits of up to C(N-3, p) sets
+    for (int u = 0; u < 3; ++u)
+      for (int v = 3; v < n; ++v) kb.add_edge(u, v);
+    for (const RateParams& p : ps) expect_same(kb, p, "K_{3,N-3} N=" + std::to_string(n));
+  }
+  EXPECT_GT(cases, 100);
 }
