@@ -51,16 +51,19 @@ const std::vector<PinningResult>& exact_results(int n, int count) {
 void run_solver(benchmark::State& state, const Solver& solver, int n, int count, bool gap) {
   const auto& gs = graphs(n, count);
   std::size_t i = 0;
-  std::int64_t evals = 0;
   for (auto _ : state) {
     const PinningResult r = solver.solve(gs[i], i);
-    evals += r.evaluations;
     benchmark::DoNotOptimize(r.lambda_min);
     i = (i + 1) % gs.size();
   }
-  state.counters["evals_per_graph"] = benchmark::Counter(static_cast<double>(evals) / state.iterations());
-  double card = 0;
-  for (std::size_t j = 0; j < gs.size(); ++j) card += solver.solve(gs[j], j).cardinality;
+  // Means over every graph of the set once (outside the timed loop, whose iteration count depends on the speed).
+  double card = 0, evals = 0;
+  for (std::size_t j = 0; j < gs.size(); ++j) {
+    const PinningResult r = solver.solve(gs[j], j);
+    card += r.cardinality;
+    evals += static_cast<double>(r.evaluations);
+  }
+  state.counters["evals_per_graph"] = evals / gs.size();
   state.counters["card_mean"] = card / gs.size();
   if (gap) {  // quality against exact, over every graph of the set (outside the timed loop)
     const auto& ex = exact_results(n, count);

@@ -124,7 +124,7 @@ class ExactSearch {
     for (int i = 0; i < n_; ++i) comp_last_[comp_of_[i]] = i;
     // Twins: agents with the same neighbours (not linked) or the same closed neighbourhoods (linked). Exchanging
     // two twins is an automorphism of the graph, so it maps a set to one with the same lambda_min. Each twin
-    // class is chained in the agents' order (twin_prev_); see dfs() for how the search uses it.
+    // class is chained in the agents' order (twin_prev_); see may_pin() for how the search uses it.
     twin_prev_.assign(n_, -1);
     for (int i = 0; i < n_; ++i) {
       const std::uint64_t bi = std::uint64_t{1} << i;
@@ -586,6 +586,12 @@ class ExactSearch {
     finish_elimination<Free>(i, ch);
     return true;
   }
+  // Twins are pinned in their order: agent i only if its previous twin is. That leaves every orbit of the twin
+  // exchanges its lexicographically first set (in agent ids; the collecting search's order keeps twins in id
+  // order, ExactSolver::solve_impl), and cuts only sets that tie with an earlier one. Such a set never replaces
+  // the incumbent (a record must be better by the tie tolerance), so the plain search's records, thresholds and
+  // results are those of the search without the cut.
+  bool may_pin(int i) const { return twin_prev_[i] < 0 || s_[twin_prev_[i]]; }
   // Row r of T_i (see set_threshold(); row i's off-diagonal sum: row_sum_[i]).
   const double*& row(int i, int r) { return rows_[static_cast<std::size_t>(i) * n_ + r]; }
 
@@ -640,14 +646,8 @@ class ExactSearch {
     const int comp = comp_of_[i];
     // The last agent of a component without a pin must be pinned (a component without a pin has lambda = 0).
     const bool must_pin = comp_last_[comp] == i && comp_pins_[comp] == 0;
-    // Twins are pinned in their order: agent i only if its previous twin is. That leaves every orbit of the twin
-    // exchanges its lexicographically first set (in agent ids; the collecting search's order keeps twins in id
-    // order, ExactSolver::solve_impl), and cuts only sets that tie with an earlier one. Such a set never replaces
-    // the incumbent (a record must be better by the tie tolerance), so records, thresholds and results are those
-    // of the search without the cut.
-    const bool may_pin = twin_prev_[i] < 0 || s_[twin_prev_[i]];
     if constexpr (!Free) {
-      if (need > 0 && may_pin && di[i] + c_ > 0.0) {
+      if (need > 0 && di[i] + c_ > 0.0 && may_pin(i)) {
         const Child ch = child(i, di[i] + c_, row_sum_[i]);
         if (eliminate_if_viable<false>(i, ch, need - 1)) {
           s_[i] = 1;
@@ -677,7 +677,7 @@ class ExactSearch {
         // T_i may have been refactored under a raised threshold inside the first subtree (row_sum_ with it).
         const double rs = row_sum_[i];
         if ((pass == 0) == pin_first) {
-          if (need > 0 && may_pin && di[i] + c_ > 0.0) {
+          if (need > 0 && di[i] + c_ > 0.0 && may_pin(i)) {
             const Child ch = child(i, di[i] + c_, rs);
             if (eliminate_if_viable<true>(i, ch, need - 1)) {
               s_[i] = 1;
