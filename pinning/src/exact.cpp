@@ -173,7 +173,7 @@ class ExactSearch {
     return std::min(k, n_);
   }
 
-  /// Keeps the twin order (dfs()) only where it agrees with `ids` (ids[q]: the agent id of position q), so that
+  /// Keeps the twin order (may_pin()) only where it agrees with `ids` (ids[q]: the agent id of position q), so that
   /// the set of each orbit that the search reaches is the one first in agent ids.
   void order_twins_by(const std::vector<int>& ids) {
     for (int i = 0; i < n_; ++i)

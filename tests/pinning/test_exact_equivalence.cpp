@@ -1,9 +1,9 @@
 // The library's exact solver against the reference copy of the solver before the N = 20-40 speed work
 // (tests/pinning/reference): on graphs of the generator's distribution (WS(N, 4, 0.2) disruption paths incl. the
 // first disconnected graph), ER graphs and symmetric graphs with many ties, the same set, cardinality, flags and
-// cardinality lower bound, and lambda_min within 1e-12 relative. Graphs with twin agents (which the collecting
-// search enumerates one set per orbit of, putting the others back) are compared as well. The large comparisons (thousands of graphs per N)
-// are run with the exact_equivalence program (docs/pinning.md).
+// cardinality lower bound, and lambda_min within 1e-12 relative; graphs with twin agents too (the reference has no
+// twin rule). The large comparisons (thousands of graphs per N) are run with the exact_equivalence program
+// (docs/pinning.md).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -97,7 +97,10 @@ TEST(ExactEquivalence, GraphsWithTwins) {
       // Two adjacent agents with the same neighbours (true twins), or two isolated agents (false twins).
       if (t % 2 == 0) {
         g.add_edge(core + 3, core + 4);
-        for (int q : {core + 3, core + 4}) g.add_edge(hub2, q), g.add_edge((hub2 + 1) % core, q);
+        for (int q : {core + 3, core + 4}) {
+          g.add_edge(hub2, q);
+          g.add_edge((hub2 + 1) % core, q);
+        }
       }
       for (const Graph& h : disruption_sequence(g, rng, true)) {
         expect_same(h, ps[cases % 3], "twins N=" + std::to_string(n));
