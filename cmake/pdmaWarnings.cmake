@@ -6,6 +6,10 @@ target_compile_options(pdma_warnings INTERFACE
 
 add_library(pdma_flags INTERFACE)
 add_library(pdma::flags ALIAS pdma_flags)
+# No fused multiply-add contraction: every build computes the same floating-point operations in the same order, so
+# the results (solver bits, dataset bytes, the golden records) do not depend on -march=native or on the target's FMA
+# (GCC contracts by default wherever the instruction set has FMA: -march=native on x86-64, aarch64).
+target_compile_options(pdma_flags INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
 if(PDMA_NATIVE)
   target_compile_options(pdma_flags INTERFACE -march=native)
 endif()

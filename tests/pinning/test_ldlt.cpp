@@ -147,14 +147,19 @@ void check_indefinite_inverse(std::uint64_t seed) {
       ASSERT_EQ((detail::inverse_sym_inertia<NN, void, true>(a.data(), n, shift, b2.data(), nullptr, n, 0.0)), q);
       EXPECT_TRUE(same_bits(b0, b2)) << "q " << q;
     }
+    // The residual of an inverse by unpivoted LDL^T of an indefinite matrix grows with its pivots, not only with
+    // eps cond: up to 2.4e-12 here (q = 2, N = 30; 9.7e-13 in the portable build, 2.4e-12 with -march=native, whose
+    // Eigen vectorisation moves the eigenvalues, hence the shift, in their last bits). Any error in the inverse
+    // itself gives residuals of order 1.
     double scale = 0.0;
     for (const double v : b1) scale = std::max(scale, std::abs(v));
+    const double tol = 1e-11 * std::max(1.0, scale);
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j) {
         EXPECT_EQ(b1[i * n + j], b1[j * n + i]) << i << ", " << j;
         double s = 0.0;
         for (int l = 0; l < n; ++l) s += (a[i * n + l] - (i == l ? shift : 0.0)) * b1[l * n + j];
-        EXPECT_NEAR(s, i == j ? 1.0 : 0.0, 1e-12 * std::max(1.0, scale)) << "q " << q << ": " << i << ", " << j;
+        EXPECT_NEAR(s, i == j ? 1.0 : 0.0, tol) << "q " << q << ": " << i << ", " << j;
       }
   }
 }
