@@ -14,6 +14,7 @@
 
 #include "kernels/dense.hpp"
 #include "pdma/core/error.hpp"
+#include "pdma/core/json_canonical.hpp"
 #include "pdma/core/json_reader.hpp"
 #include "pdma/core/sha256.hpp"
 #include "pdma/pinning/graph.hpp"
@@ -301,10 +302,10 @@ double Model::test_vector_error() const {
 // Reading
 
 std::string model_hash(const nlohmann::json& doc) {
-  if (!doc.is_object()) return sha256_hex(doc.dump());
+  if (!doc.is_object()) return sha256_hex(io::canonical_json(doc));
   nlohmann::json copy = doc;
   copy.erase("sha256");
-  return sha256_hex(copy.dump());
+  return sha256_hex(io::canonical_json(copy));
 }
 
 namespace {
