@@ -301,6 +301,19 @@ double Model::test_vector_error() const {
 // ---------------------------------------------------------------------------------------------------------------
 // Reading
 
+namespace {
+
+// The hash that pdma wrote before 2026-12-24: the same document through nlohmann-json's dump(), whose Grisu2 number
+// printer writes some doubles with more digits than the shortest (-0.12247918000000001). Still accepted on loading
+// so that older model files keep working; never written.
+std::string legacy_model_hash(const nlohmann::json& doc) {
+  nlohmann::json copy = doc;
+  if (copy.is_object()) copy.erase("sha256");
+  return sha256_hex(copy.dump());
+}
+
+}  // namespace
+
 std::string model_hash(const nlohmann::json& doc) {
   if (!doc.is_object()) return sha256_hex(io::canonical_json(doc));
   nlohmann::json copy = doc;
@@ -455,7 +468,7 @@ Model parse_model(const nlohmann::json& doc, std::string_view source_view, const
   r.finish();
   if (options.verify_hash) {
     const std::string actual = model_hash(doc);
-    if (sha != actual)
+    if (sha != actual && sha != legacy_model_hash(doc))
       r.fail("sha256", "hash mismatch: the file says " + sha + ", its content hashes to " + actual +
                            " (edited or corrupted; the hash covers the canonical dump without \"sha256\", see "
                            "docs/formats.md)");

@@ -11,6 +11,7 @@
 
 #include "pdma/core/error.hpp"
 #include "pdma/core/json_reader.hpp"
+#include "pdma/core/sha256.hpp"
 #include "pdma/infer/model.hpp"
 #include "pdma/pinning/random.hpp"
 #include "test_util.hpp"
@@ -51,6 +52,21 @@ TEST(ModelFile, HashIsThePythonCanonicalDump) {
   // make_fixtures.py hashes json.dumps(sort_keys=True, separators=(",", ":")); model_hash must agree.
   const auto doc = pdma::io::read_json_file(kData / "valid.json");
   EXPECT_EQ(model_hash(doc), doc.at("sha256").get<std::string>());
+}
+
+TEST(ModelFile, HashOfTheShippedModelsIsTheCanonicalTextsAndTheLegacyDumpIsStillAccepted) {
+  // The shipped N = 10 model holds doubles that nlohmann-json's dump() writes with more digits than the shortest
+  // (e.g. -0.12247918 as -0.12247918000000001), so the two texts, and their hashes, differ.
+  auto doc = pdma::io::read_json_file(fs::path(PDMA_SOURCE_DIR) / "models/n10-ws-k4.json");
+  EXPECT_EQ(model_hash(doc), doc.at("sha256").get<std::string>());
+  nlohmann::json body = doc;
+  body.erase("sha256");
+  const std::string legacy = pdma::sha256_hex(body.dump());
+  ASSERT_NE(legacy, model_hash(doc));
+  doc["sha256"] = legacy;  // a file written before the canonical text: accepted
+  EXPECT_EQ(parse_model(doc, "legacy").hash(), model_hash(doc));
+  doc["sha256"] = pdma::sha256_hex(body.dump(1));  // the hash of any other text: refused
+  EXPECT_THROW(parse_model(doc, "other"), pdma::InputError);
 }
 
 struct Malformed {
