@@ -54,7 +54,7 @@ TEST(ModelFile, HashIsThePythonCanonicalDump) {
   EXPECT_EQ(model_hash(doc), doc.at("sha256").get<std::string>());
 }
 
-TEST(ModelFile, HashOfTheShippedModelsIsTheCanonicalTextsAndTheLegacyDumpIsStillAccepted) {
+TEST(ModelFile, ShippedModelIsHashedByTheCanonicalTextAndTheLegacyHashStillLoads) {
   // The shipped N = 10 model holds doubles that nlohmann-json's dump() writes with more digits than the shortest
   // (e.g. -0.12247918 as -0.12247918000000001), so the two texts, and their hashes, differ.
   auto doc = pdma::io::read_json_file(fs::path(PDMA_SOURCE_DIR) / "models/n10-ws-k4.json");

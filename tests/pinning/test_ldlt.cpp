@@ -148,9 +148,7 @@ void check_indefinite_inverse(std::uint64_t seed) {
       EXPECT_TRUE(same_bits(b0, b2)) << "q " << q;
     }
     // The residual of an inverse by unpivoted LDL^T of an indefinite matrix grows with its pivots, not only with
-    // eps cond: up to 2.4e-12 here (q = 2, N = 30; 9.7e-13 in the portable build, 2.4e-12 with -march=native, whose
-    // Eigen vectorisation moves the eigenvalues, hence the shift, in their last bits). Any error in the inverse
-    // itself gives residuals of order 1.
+    // eps cond: at most 9.7e-13 on these matrices in the portable build, 2.4e-12 in the -march=native one (q = 2).
     double scale = 0.0;
     for (const double v : b1) scale = std::max(scale, std::abs(v));
     const double tol = 1e-11 * std::max(1.0, scale);
