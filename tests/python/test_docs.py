@@ -17,7 +17,7 @@ SCALE = {"us": 1e-6, "ms": 1e-3, "s": 1.0, "min": 60.0, "h": 3600.0, "x": None}
 # A number, a range a-b or a list a / b / c, then its unit; not part of a word, a version, a path, a date or a
 # larger number.
 FIGURE = re.compile(rf"(?<![\w.,/+-])({NUMBER}(?:(?:-| / ){NUMBER})*) ?({UNITS})(?![\w/])")
-SOURCE = re.compile(r"((?:docs/|models/)?[\w.-]+/)*[\w.-]+\.md")
+SOURCE = re.compile(r"[\w./-]+\.md")
 
 
 def _value(text):
@@ -73,13 +73,18 @@ def sources(src, paragraph):
 
 def unsourced_figures(src, readme):
     """README figures that no file cited by their paragraph holds, as 'README.md:LINE: FIGURE (SOURCES)'."""
-    missing, line, cited = [], 1, []
+    missing, line, cited, texts = [], 1, [], {}
     parts = re.split(r"(\n[ \t]*\n)", readme)  # paragraphs at even indices, the blank lines between at odd ones
     for i, paragraph in enumerate(parts):
+        figs = figures(paragraph) if i % 2 == 0 else []
         if i % 2 == 0:
             cited = sources(src, paragraph) or cited
-            held = held_by(p.read_text(encoding="utf-8") for p in cited)
-            for l, num, unit in figures(paragraph):
+        if figs:
+            for p in cited:
+                if p not in texts:  # each source read once
+                    texts[p] = p.read_text(encoding="utf-8")
+            held = held_by(texts[p] for p in cited)
+            for l, num, unit in figs:
                 if not quoted_from(held, num, unit):
                     names = ", ".join(str(p.relative_to(src)) for p in cited) or "no source cited"
                     missing.append(f"README.md:{line + l - 1}: {num} {unit} ({names})")
