@@ -822,12 +822,8 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   PinSet best_set;
   double best_lambda = 0.0;
   auto stopped = [&] { return search.stopped() || (perm && perm->stopped()); };
-  auto optimise = [&](int k) -> bool {
-    if (n <= kPlainMaxAgents) {
-      const bool found = search.run(k);
-      if (found) best_set = search.best_set(), best_lambda = search.best_lambda();
-      return found;
-    }
+  // The search on the graph relabelled in the fail-first order (built once per solve, when first needed).
+  auto ensure_perm = [&] {
     if (!perm) {
       if (!perm_storage) perm_storage = std::make_unique<ExactSearch>();
       perm = perm_storage.get();
@@ -876,6 +872,14 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
       // orders them by id; the call keeps the twin cut sound without relying on it.
       perm->order_twins_by(perm_order);
     }
+  };
+  auto optimise = [&](int k) -> bool {
+    if (n <= kPlainMaxAgents) {
+      const bool found = search.run(k);
+      if (found) best_set = search.best_set(), best_lambda = search.best_lambda();
+      return found;
+    }
+    ensure_perm();
     const std::int64_t limit = budget_.node_limit > 0 ? std::max<std::int64_t>(1, budget_.node_limit - search.nodes()) : 0;
     perm->set_budget(limit, budget_.time_limit_s, t0);
     const bool found = perm->run_collect(k);
@@ -936,29 +940,49 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   std::vector<std::uint8_t>& known = search.known_set();
   int known_k = -1;
   std::int64_t extra_evals = 0;
-  if (hint && (!hint->priority.empty() || !hint->incumbent.empty())) {
-    // Warm start. An upper bound k_ub on k* comes from the incumbent (if the solver's own test finds it feasible)
-    // or else from the shortest feasible prefix of the priority order; then sizes k_ub - 1, k_ub - 2, ... are
-    // searched for any feasible set (the search stops at the first), down to the first size with none: that
-    // exhaustive refutation refutes every smaller size too (monotonicity), so k* is known without searching the
-    // sizes in between. These searches use the agents' own order: with the priority as the branching order the
-    // refutation took longer on the benchmark graphs (docs/benchmarks/2026-12-13-to-18-performance.md). Size k* is
-    // then searched exactly as without a hint (the tie rule), so the set and lambda_min are the unhinted ones.
+  const bool hinted = hint && (!hint->priority.empty() || !hint->incumbent.empty());
+  const bool budgeted = budget_.node_limit > 0 || budget_.time_limit_s > 0.0;
+  // `share` of the budget, counted from the start of the solve over the nodes of both searches (no limit without a
+  // budget).
+  auto give_budget = [&](double share) {
+    const std::int64_t nodes =
+        budget_.node_limit > 0 ? std::max<std::int64_t>(1, static_cast<std::int64_t>(budget_.node_limit * share)) : 0;
+    const double seconds = budget_.time_limit_s * share;
+    search.set_budget(nodes > 0 ? std::max<std::int64_t>(1, nodes - (perm ? perm->nodes() : 0)) : 0, seconds, t0);
+    if (perm) perm->set_budget(nodes > 0 ? std::max<std::int64_t>(1, nodes - search.nodes()) : 0, seconds, t0);
+  };
+  if (hinted || budgeted) {
+    // Warm start, and the anytime answer of a budgeted solve. An upper bound k_ub on k* comes from the hint's
+    // incumbent (if the solver's own test finds it feasible) or else from the shortest feasible prefix of an order:
+    // the hint's priority, or without a hint the fail-first order of the collecting search (agents its links hold
+    // least first). Then sizes k_ub - 1, k_ub - 2, ... are searched for any feasible set (the search stops at the
+    // first), down to the first size with none: that exhaustive refutation refutes every smaller size too
+    // (monotonicity), so k* is known without searching the sizes in between. Size k* is then searched exactly as
+    // without a hint (the tie rule), so the set and lambda_min are the unhinted ones. Under a budget this descent
+    // gets at most half of it, and the search upwards from k_lb (the lower bound, and the optimum) the rest; the
+    // smallest set the descent found is the answer if that runs out too. The descent searches in the agents' own
+    // order up to kPlainMaxAgents agents (with the priority as the branching order the refutation took longer:
+    // docs/benchmarks/2026-12-13-to-18-performance.md), in the fail-first relabelling above.
     int k_ub = -1;
-    if (!hint->incumbent.empty()) {
+    if (hinted && !hint->incumbent.empty()) {
       ++extra_evals;
       if (search.feasible(inc.data())) {
         k_ub = static_cast<int>(hint->incumbent.size());
         known = inc;
       }
     }
-    if (k_ub < 0 && !hint->priority.empty()) {
-      // Shortest feasible prefix of the priority order (unlisted agents after it, in increasing id), by
-      // bisection: feasibility is monotone along the prefixes.
+    if (k_ub < 0 && (!hinted || !hint->priority.empty())) {
+      // Shortest feasible prefix of the order (a hint's unlisted agents after it, in increasing id), by bisection:
+      // feasibility is monotone along the prefixes.
       order.clear();
-      for (int id : hint->priority) order.push_back(id);
-      for (int i = 0; i < n; ++i)
-        if (!listed[i]) order.push_back(i);
+      if (hinted) {
+        for (int id : hint->priority) order.push_back(id);
+        for (int i = 0; i < n; ++i)
+          if (!listed[i]) order.push_back(i);
+      } else {
+        ensure_perm();
+        order = perm_order;
+      }
       thread_local std::vector<std::uint8_t> prefix;
       prefix.resize(static_cast<std::size_t>(n));
       auto prefix_feasible = [&](int m) {
@@ -979,18 +1003,27 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     }
     if (k_ub >= 0) {
       known_k = k_ub;
+      const bool relabelled = n > kPlainMaxAgents;
+      if (relabelled) ensure_perm();
+      ExactSearch& down = relabelled ? *perm : search;
+      give_budget(budgeted ? 0.5 : 1.0);
       int k = k_ub - 1;
-      while (k >= k_lb && search.run_first(k)) {
+      while (k >= k_lb && down.run_first(k)) {
         k_ub = k--;
-        known = search.best_mask();
         known_k = k_ub;
+        if (relabelled)
+          for (int q = 0; q < n; ++q) known[perm_order[q]] = down.best_mask()[q];
+        else
+          known = down.best_mask();
       }
-      if (!search.stopped()) {
-        proven_lb = std::max(proven_lb, k + 1);  // size k refuted (or k < k_lb)
+      const bool refuted = !down.stopped();  // size k has no feasible set (or k < k_lb)
+      give_budget(1.0);
+      if (refuted) {
+        proven_lb = std::max(proven_lb, k + 1);
         solved = optimise(k_ub);
       }
       // A feasible k_ub-set exists, so the exact search at k_ub succeeds; if rounding at the feasibility boundary
-      // ever made it disagree, the unhinted path below decides.
+      // ever made it disagree, the search from the lower bound below decides.
     }
   }
   for (int k = k_lb; k <= n && !solved && !stopped(); ++k) {
