@@ -7,6 +7,7 @@
 //       bench_pinning --benchmark_filter='BM_GaVsExact/(10|20|30)/300'   (GA against exact along disruption paths)
 //       bench_pinning --benchmark_filter='BM_GaVsExact/[0-9]+/[0-9]+/1'  (the same on the generator's own graphs)
 //       bench_pinning --benchmark_filter='BM_GaVsExact/50/20/1'          (N = 50: seconds per graph for the exact solver)
+//       bench_pinning --benchmark_filter='BM_BudgetedExactVsGa'          (the exact solver under a node budget, N = 40-64)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -250,6 +251,69 @@ void BM_GaVsExact(benchmark::State& state) {
 BENCHMARK(BM_GaVsExact)->Args({10, 300, 0})->Args({20, 300, 0})->Args({30, 300, 0})->Args({40, 300, 0})
     ->Args({40, 30, 0})->Args({10, 300, 1})->Args({20, 300, 1})->Args({30, 300, 1})->Args({40, 100, 1})
     ->Args({50, 20, 1})
+    ->Iterations(1)->Unit(benchmark::kSecond);
+
+// The budgeted exact solver (ExactBudget::node_limit = range(2) search nodes per graph) against the GA (default
+// GaSettings, stream = graph index) on range(1) graphs of the generator's distribution at N = range(0), one pass:
+// mean cardinality of each, share of graphs where the budgeted answer pins fewer / more DGs than the GA, mean and
+// worst lambda_min ratio budgeted / GA at equal cardinality, share of budgeted answers proven optimal, median thread CPU of each and their ratio. range(3) = 1 also solves each graph to
+// proof (not timed): share of budgeted answers at k*, and their mean excess over k*.
+//   bench_pinning --benchmark_filter='BM_BudgetedExactVsGa'
+void BM_BudgetedExactVsGa(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto gs = path_graphs(n, static_cast<int>(state.range(1)), true);
+  ExactBudget budget;
+  budget.node_limit = state.range(2);
+  const ExactSolver budgeted({}, 64, budget), exact;
+  const GaSolver ga({}, GaSettings{});
+  double kb = 0, kg = 0, fewer = 0, more = 0, proven = 0, at_kstar = 0, excess = 0, equal = 0, ratio_sum = 0;
+  double ratio_min = 1.0;
+  std::vector<double> tb, tg;
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < gs.size(); ++i) {
+      double t0 = thread_cpu_us();
+      const PinningResult b = budgeted.solve(gs[i]);
+      tb.push_back(thread_cpu_us() - t0);
+      t0 = thread_cpu_us();
+      const PinningResult g = ga.solve(gs[i], i);
+      tg.push_back(thread_cpu_us() - t0);
+      kb += b.cardinality;
+      kg += g.cardinality;
+      fewer += b.cardinality < g.cardinality;
+      more += b.cardinality > g.cardinality;
+      if (b.cardinality == g.cardinality) {
+        const double r = b.lambda_min / g.lambda_min;
+        ratio_sum += r;
+        ratio_min = std::min(ratio_min, r);
+        equal += 1;
+      }
+      proven += b.optimal;
+      if (state.range(3) != 0) {
+        const PinningResult e = exact.solve(gs[i]);
+        at_kstar += b.cardinality == e.cardinality;
+        excess += b.cardinality - e.cardinality;
+      }
+    }
+  }
+  const double count = static_cast<double>(gs.size());
+  state.counters["graphs"] = count;
+  state.counters["budgeted_card_mean"] = kb / count;
+  state.counters["ga_card_mean"] = kg / count;
+  state.counters["budgeted_fewer_pins_pct"] = 100.0 * fewer / count;
+  state.counters["budgeted_more_pins_pct"] = 100.0 * more / count;
+  state.counters["budgeted_proven_pct"] = 100.0 * proven / count;
+  state.counters["lambda_ratio_mean_equal_k"] = equal > 0 ? ratio_sum / equal : 0.0;
+  state.counters["lambda_ratio_worst_equal_k"] = equal > 0 ? ratio_min : 0.0;
+  if (state.range(3) != 0) {
+    state.counters["budgeted_at_kstar_pct"] = 100.0 * at_kstar / count;
+    state.counters["budgeted_excess_mean"] = excess / count;
+  }
+  state.counters["budgeted_median_cpu_ms"] = median(tb) * 1e-3;
+  state.counters["ga_median_cpu_ms"] = median(tg) * 1e-3;
+  state.counters["time_ratio_ga_over_budgeted"] = median(tg) / median(tb);
+}
+BENCHMARK(BM_BudgetedExactVsGa)->Args({40, 100, 20000, 1})->Args({50, 20, 20000, 1})->Args({50, 100, 20000, 0})
+    ->Args({50, 100, 200000, 0})->Args({64, 50, 20000, 0})->Args({64, 50, 200000, 0})
     ->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace

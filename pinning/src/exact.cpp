@@ -822,6 +822,17 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   PinSet best_set;
   double best_lambda = 0.0;
   auto stopped = [&] { return search.stopped() || (perm && perm->stopped()); };
+  // The searches' budget: `share` of it, counted from the start of the solve over the nodes of both searches (no
+  // limit without a budget). The relabelled search, when first built, gets the share in force.
+  double budget_share = 1.0;
+  auto give_budget = [&](double share) {
+    budget_share = share;
+    const std::int64_t nodes =
+        budget_.node_limit > 0 ? std::max<std::int64_t>(1, static_cast<std::int64_t>(budget_.node_limit * share)) : 0;
+    const double seconds = budget_.time_limit_s * share;
+    search.set_budget(nodes > 0 ? std::max<std::int64_t>(1, nodes - (perm ? perm->nodes() : 0)) : 0, seconds, t0);
+    if (perm) perm->set_budget(nodes > 0 ? std::max<std::int64_t>(1, nodes - search.nodes()) : 0, seconds, t0);
+  };
   // The search on the graph relabelled in the fail-first order (built once per solve, when first needed).
   auto ensure_perm = [&] {
     if (!perm) {
@@ -871,6 +882,7 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
       // Twins have the same Schur diagonals bit for bit (the reduction treats them alike), so the scan above
       // orders them by id; the call keeps the twin cut sound without relying on it.
       perm->order_twins_by(perm_order);
+      give_budget(budget_share);
     }
   };
   auto optimise = [&](int k) -> bool {
@@ -880,8 +892,6 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
       return found;
     }
     ensure_perm();
-    const std::int64_t limit = budget_.node_limit > 0 ? std::max<std::int64_t>(1, budget_.node_limit - search.nodes()) : 0;
-    perm->set_budget(limit, budget_.time_limit_s, t0);
     const bool found = perm->run_collect(k);
     auto to_agents = [&](std::uint64_t mask) {
       std::uint64_t m = 0;
@@ -942,15 +952,6 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
   std::int64_t extra_evals = 0;
   const bool hinted = hint && (!hint->priority.empty() || !hint->incumbent.empty());
   const bool budgeted = budget_.node_limit > 0 || budget_.time_limit_s > 0.0;
-  // `share` of the budget, counted from the start of the solve over the nodes of both searches (no limit without a
-  // budget).
-  auto give_budget = [&](double share) {
-    const std::int64_t nodes =
-        budget_.node_limit > 0 ? std::max<std::int64_t>(1, static_cast<std::int64_t>(budget_.node_limit * share)) : 0;
-    const double seconds = budget_.time_limit_s * share;
-    search.set_budget(nodes > 0 ? std::max<std::int64_t>(1, nodes - (perm ? perm->nodes() : 0)) : 0, seconds, t0);
-    if (perm) perm->set_budget(nodes > 0 ? std::max<std::int64_t>(1, nodes - search.nodes()) : 0, seconds, t0);
-  };
   if (hinted || budgeted) {
     // Warm start, and the anytime answer of a budgeted solve. An upper bound k_ub on k* comes from the hint's
     // incumbent (if the solver's own test finds it feasible) or else from the shortest feasible prefix of an order:
@@ -1017,10 +1018,17 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
           known = down.best_mask();
       }
       const bool refuted = !down.stopped();  // size k has no feasible set (or k < k_lb)
-      give_budget(1.0);
       if (refuted) {
+        give_budget(1.0);
         proven_lb = std::max(proven_lb, k + 1);
         solved = optimise(k_ub);
+      } else {
+        give_budget(0.75);
+        if (optimise(known_k) && search.lambda_of(known) < best_lambda) {
+          for (int i = 0; i < n; ++i) known[i] = 0;
+          for (int a : best_set) known[a] = 1;
+        }
+        give_budget(1.0);
       }
       // A feasible k_ub-set exists, so the exact search at k_ub succeeds; if rounding at the feasibility boundary
       // ever made it disagree, the search from the lower bound below decides.

@@ -2,7 +2,7 @@
 // samples: the configs parse as shipped, each chain writes a model for its N and an evaluation whose certified
 // decisions all meet rho* (checked independently here: the Laplacian of each test graph, the decided set, a
 // symmetric eigen-solve), compared with the optimum where the labels are proven (N = 30, exact) and against the
-// labeller and the proven lower bound on k* where they are not (GA).
+// labeller and the proven lower bound on k* where they are not (GA test sets).
 #include <Eigen/Eigenvalues>
 
 #include "pdma/infer/decide.hpp"
@@ -23,6 +23,7 @@ json scaled_down(const std::string& name, int topologies, int test_topologies, b
     sub["n_topologies"] = std::string(key) == "dataset" ? topologies : test_topologies;
     sub["chunk_size"] = 2;
     if (ga) sub["ga"] = {{"population", 12}, {"generations", 6}, {"stall_generations", 3}, {"elites", 1}};
+    if (sub.value("exact_node_limit", 0) > 0) sub["exact_node_limit"] = 20000;
   }
   if (c.contains("proven_test_set")) {  // one topology, its exact labels under a node budget (some unproven)
     json& sub = c["proven_test_set"]["config"];
@@ -102,8 +103,9 @@ fs::path run_chain(const std::string& name, int n, int topologies, int test_topo
 }  // namespace
 
 TEST(ScaleChains, N30ExactLabels) { run_chain("pipeline-n30.json", 30, 10, 6, false); }
-TEST(ScaleChains, N50GaLabels) {
-  // The shipped N = 50 chain also evaluates on the test set with exact labels.
+TEST(ScaleChains, N50BudgetedExactLabels) {
+  // The shipped N = 50 chain: budgeted exact labels for training, a GA-labelled test set, and the test set with
+  // exact labels.
   EXPECT_TRUE(fs::exists(run_chain("pipeline-n50.json", 50, 6, 4, true) / "data/test-proven.h5"));
 }
 TEST(ScaleChains, N100GaLabels) { run_chain("pipeline-n100.json", 100, 2, 1, true); }
