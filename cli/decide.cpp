@@ -38,6 +38,7 @@ struct DecideOptions {
   bool stable = false;
   double min_damping = 0.0;  ///< --stable: required margin sigma (1/s)
   double time_limit = 0.0;   ///< seconds of the exact solver (0 = run to proof)
+  std::int64_t node_limit = 0;  ///< search nodes of the exact solver (0 = run to proof)
   pdma::cli::DecoderArgs decoder;  ///< --model: the certified decoder's searches
 };
 
@@ -184,10 +185,17 @@ void run(const DecideOptions& o) {
     if (!std::isfinite(o.time_limit) || o.time_limit < 0.0)
       throw pdma::InputError("--time-limit = " + std::to_string(o.time_limit) +
                              ": expected seconds >= 0 (0 = run to proof)");
+    if (o.node_limit < 0)
+      throw pdma::InputError("--node-limit = " + std::to_string(o.node_limit) +
+                             ": expected search nodes >= 0 (0 = run to proof)");
+    if (kind != SolverKind::exact && (o.time_limit > 0.0 || o.node_limit > 0))
+      throw pdma::InputError(std::string(o.time_limit > 0.0 ? "--time-limit" : "--node-limit") +
+                             " budgets the exact solver; --solver is " + std::string(to_string(kind)));
     GaSettings ga;
     ga.seed = o.seed;
     ExactBudget budget;
     budget.time_limit_s = o.time_limit;
+    budget.node_limit = o.node_limit;
     r = kind == SolverKind::exact ? ExactSolver(params, 64, budget).solve(g) : make_solver(kind, params, ga)->solve(g);
     solver_name = std::string(to_string(kind));
   }
@@ -203,7 +211,9 @@ void run(const DecideOptions& o) {
                 : r.optimal    ? "yes (proven)"
                                : "not proven")
             << (r.stopped
-                    ? "   (time limit reached: k* >= " + std::to_string(r.cardinality_lower_bound) +
+                    ? std::string("   (") +
+                          (o.node_limit > 0 ? (o.time_limit > 0.0 ? "budget" : "node limit") : "time limit") +
+                          " reached: k* >= " + std::to_string(r.cardinality_lower_bound) +
                           ", lambda_min at this cardinality <= " + pdma::format_general(r.lambda_upper_bound, 6) + ")"
                     : std::string())
             << "\n"
@@ -233,6 +243,9 @@ const pdma::cli::Registration reg{"decide", [](CLI::App& app) {
   stable->excludes(model);
   sub->add_option("--time-limit", opts->time_limit,
                   "exact solver: stop after SECONDS with the best set found and proven bounds (0 = run to proof)")
+      ->capture_default_str();
+  sub->add_option("--node-limit", opts->node_limit,
+                  "exact solver: the same after this many search nodes (deterministic; 0 = run to proof)")
       ->capture_default_str();
   sub->callback([opts, sub] {
     opts->gains_given = sub->count("--control-gain") + sub->count("--pinning-gain") + sub->count("--rho-star") > 0;

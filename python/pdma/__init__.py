@@ -64,14 +64,18 @@ def _graph(graph):
     raise InputError(f"graph: a {type(graph).__name__}, expected a pdma.Graph, a graph file path or a networkx graph")
 
 
-def solve(graph, solver="exact", control_gain=30.0, pinning_gain=1.0, rho_star=10.0, seed=1):
+def solve(graph, solver="exact", control_gain=30.0, pinning_gain=1.0, rho_star=10.0, seed=1, time_limit=0.0,
+          node_limit=0):
     """Solves problems (33)-(34) for `graph` (pdma.Graph, networkx graph or graph file path).
 
     Returns a dict with the keys of ``pdma decide --json``: pinning (1-based ids), cardinality, lambda_min, rate
     (1/s), feasible, optimal, solver, elapsed_us. `solver` is exact, ga, greedy or degree; `seed` seeds the GA.
+    `time_limit` (seconds) and `node_limit` (search nodes; deterministic) budget the exact solver (0 = run to
+    proof): when one runs out, the best set found is returned with optimal False, stopped True and the proven
+    bounds cardinality_lower_bound and lambda_upper_bound (docs/pinning.md, "Budget").
     """
     return _pdma._solve(_graph(graph), str(solver), float(control_gain), float(pinning_gain), float(rho_star),
-                        int(seed))
+                        int(seed), float(time_limit), int(node_limit))
 
 
 def rate(graph, pins, control_gain=30.0, pinning_gain=1.0, rho_star=10.0):

@@ -94,8 +94,22 @@ py::dict result_dict(const PinningResult& r, const std::string& solver) {
   return py::module_::import("json").attr("loads")(pdma::pinning::result_json(r, solver).dump());
 }
 
-PinningResult solve_graph(const Graph& g, const std::string& solver, const RateParams& params, std::uint64_t seed) {
+PinningResult solve_graph(const Graph& g, const std::string& solver, const RateParams& params, std::uint64_t seed,
+                          double time_limit, std::int64_t node_limit) {
   const SolverKind kind = parse_solver_kind(solver);
+  if (!std::isfinite(time_limit) || time_limit < 0.0)
+    throw InputError("time_limit = " + std::to_string(time_limit) + ": expected seconds >= 0 (0 = run to proof)");
+  if (node_limit < 0)
+    throw InputError("node_limit = " + std::to_string(node_limit) + ": expected search nodes >= 0 (0 = run to proof)");
+  if (kind != SolverKind::exact && (time_limit > 0.0 || node_limit > 0))
+    throw InputError(std::string(time_limit > 0.0 ? "time_limit" : "node_limit") +
+                     " budgets the exact solver; solver is '" + std::string(to_string(kind)) + "'");
+  if (kind == SolverKind::exact) {
+    ExactBudget budget;
+    budget.time_limit_s = time_limit;
+    budget.node_limit = node_limit;
+    return ExactSolver(params, 64, budget).solve(g);
+  }
   GaSettings ga;
   ga.seed = seed;
   return make_solver(kind, params, ga)->solve(g);
@@ -229,16 +243,17 @@ PYBIND11_MODULE(_pdma, m) {
 
   // ---- pinning decisions (problems (33)-(34)) and rates (eq. 30)
   m.def("_solve", [](const Graph& g, const std::string& solver, double control_gain, double pinning_gain,
-                     double rho_star, std::uint64_t seed) {
+                     double rho_star, std::uint64_t seed, double time_limit, std::int64_t node_limit) {
         const RateParams params = rate_params(control_gain, pinning_gain, rho_star);
         PinningResult r;
         {
           py::gil_scoped_release release;
-          r = solve_graph(g, solver, params, seed);
+          r = solve_graph(g, solver, params, seed, time_limit, node_limit);
         }
         return result_dict(r, std::string(to_string(parse_solver_kind(solver))));
       }, py::arg("graph"), py::arg("solver"), py::arg("control_gain"), py::arg("pinning_gain"), py::arg("rho_star"),
-      py::arg("seed"), "Solves (33)-(34); the keys of `pdma decide --json`.");
+      py::arg("seed"), py::arg("time_limit"), py::arg("node_limit"),
+      "Solves (33)-(34); the keys of `pdma decide --json`.");
   m.def("_rate", [](const Graph& g, const std::vector<long long>& pins, double control_gain, double pinning_gain,
                     double rho_star) {
         const RateParams params = rate_params(control_gain, pinning_gain, rho_star);

@@ -132,6 +132,9 @@ TEST(Cli, DecideRefusesBadInput) {
   expect_input_error(run_pdma("decide" + ga + " --bogus"), "--bogus");
   expect_input_error(run_pdma("decide" + ga + " --time-limit -1"), "--time-limit");
   expect_input_error(run_pdma("decide" + ga + " --time-limit inf"), "--time-limit");
+  expect_input_error(run_pdma("decide" + ga + " --node-limit -5"), "--node-limit");
+  expect_input_error(run_pdma("decide" + ga + " --solver ga --node-limit 100"), "budgets the exact solver");
+  expect_input_error(run_pdma("decide" + ga + " --solver greedy --time-limit 1"), "budgets the exact solver");
 }
 
 TEST(Cli, DecideExactBeyondTwentyFourAgentsAndUnderATimeLimit) {
@@ -162,6 +165,21 @@ TEST(Cli, DecideExactBeyondTwentyFourAgentsAndUnderATimeLimit) {
   if (k.at("stopped").get<bool>()) {
     EXPECT_NE(text.out.find("time limit reached: k* >= "), std::string::npos) << text.out;
   }
+  // Under a node limit the answer is the library's (deterministic), stopped, with sound bounds.
+  const CliRun nl = run_pdma("decide --graph " + huge + " --json --node-limit 20000");
+  ASSERT_EQ(nl.code, 0) << nl.err;
+  const auto m = nlohmann::json::parse(nl.out);
+  pdma::pinning::ExactBudget budget;
+  budget.node_limit = 20000;
+  const auto b = pdma::pinning::ExactSolver({}, 64, budget).solve(g64);
+  ids.clear();
+  for (int p : b.pinning) ids.push_back(p + 1);
+  EXPECT_EQ(m.at("pinning"), nlohmann::json(ids));
+  EXPECT_EQ(m.at("stopped"), true);
+  EXPECT_EQ(m.at("cardinality_lower_bound").get<int>(), b.cardinality_lower_bound);
+  const CliRun nt = run_pdma("decide --graph " + huge + " --node-limit 20000");
+  ASSERT_EQ(nt.code, 0) << nt.err;
+  EXPECT_NE(nt.out.find("node limit reached: k* >= "), std::string::npos) << nt.out;
 }
 
 TEST(Cli, TopologyWsWritesTheLibrarysGraph) {

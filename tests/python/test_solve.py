@@ -105,6 +105,11 @@ def test_rate_equals_cli_set(src, cli):
     ({"pinning_gain": -1}, "pinning_gain = -1.000000: expected a finite value > 0"),
     ({"rho_star": float("nan")}, "rho_star = nan: expected a finite value > 0"),
     ({"rho_star": float("inf")}, "rho_star = inf: expected a finite value > 0"),
+    ({"time_limit": -1}, "time_limit = -1.000000: expected seconds >= 0"),
+    ({"time_limit": float("nan")}, "time_limit = nan: expected seconds >= 0"),
+    ({"node_limit": -3}, "node_limit = -3: expected search nodes >= 0"),
+    ({"solver": "ga", "node_limit": 100}, "node_limit budgets the exact solver; solver is 'ga'"),
+    ({"solver": "degree", "time_limit": 1.0}, "time_limit budgets the exact solver; solver is 'degree'"),
 ])
 def test_solve_errors(src, kwargs, msg):
     with pytest.raises(pdma.InputError) as e:
@@ -137,3 +142,21 @@ def test_rate_errors(src, pins, msg):
     with pytest.raises(pdma.InputError) as e:
         pdma.rate(src / "cases" / "comm" / "paper-ga.json", pins)
     assert str(e.value) == msg
+
+
+def test_node_limit_gives_the_clis_budgeted_answer_with_sound_bounds(tmp_path, cli):
+    # N = 40 under 20,000 search nodes: deterministic, the CLI's answer, and bounds that hold the proven optimum.
+    seq, _ = pdma.topology.degrade(pdma.topology.watts_strogatz(40, 4, 0.2, seed=4, connected=True), seed=4)
+    g = seq[len(seq) // 2]
+    path = tmp_path / "g40.json"
+    g.save(path)
+    got = pdma.solve(g, node_limit=20000)
+    assert got["stopped"] is True and got["optimal"] is False
+    assert without_time(got) == without_time(pdma.solve(g, node_limit=20000))
+    assert without_time(got) == without_time(cli.json("decide", "--graph", path, "--json", "--node-limit", 20000))
+    opt = pdma.solve(g)
+    assert opt["optimal"] is True
+    assert got["cardinality_lower_bound"] <= opt["cardinality"] <= got["cardinality"]
+    assert got["feasible"] and got["lambda_min"] >= 10.0 / 30.0
+    if got["cardinality"] == opt["cardinality"]:
+        assert got["lambda_min"] <= opt["lambda_min"] * (1 + 1e-12) <= got["lambda_upper_bound"] * (1 + 1e-12)
