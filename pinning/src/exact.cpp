@@ -959,10 +959,11 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     // least first). Then sizes k_ub - 1, k_ub - 2, ... are searched for any feasible set (the search stops at the
     // first), down to the first size with none: that exhaustive refutation refutes every smaller size too
     // (monotonicity), so k* is known without searching the sizes in between. Size k* is then searched exactly as
-    // without a hint (the tie rule), so the set and lambda_min are the unhinted ones. Under a budget this descent
-    // gets at most half of it, and the search upwards from k_lb (the lower bound, and the optimum) the rest; the
-    // smallest set the descent found is the answer if that runs out too. The descent searches in the agents' own
-    // order up to kPlainMaxAgents agents (with the priority as the branching order the refutation took longer:
+    // without a hint (the tie rule), so the set and lambda_min are the unhinted ones. Under a budget the descent
+    // gets at most half of it; if it refutes no size, the search at the smallest size found (for lambda_min) runs
+    // up to three quarters, and the search upwards from k_lb (the lower bound, and the optimum) the rest, the
+    // descent's set being the answer if neither finds a better one. The descent searches in the agents' own order up
+    // to kPlainMaxAgents agents (with the priority as the branching order the refutation took longer:
     // docs/benchmarks/2026-12-13-to-18-performance.md), in the fail-first relabelling above.
     int k_ub = -1;
     if (hinted && !hint->incumbent.empty()) {
@@ -1022,7 +1023,7 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
         give_budget(1.0);
         proven_lb = std::max(proven_lb, k + 1);
         solved = optimise(k_ub);
-      } else {
+      } else {  // out of its share: a larger lambda_min at the size found
         give_budget(0.75);
         if (optimise(known_k) && search.lambda_of(known) < best_lambda) {
           for (int i = 0; i < n; ++i) known[i] = 0;
