@@ -256,8 +256,9 @@ BENCHMARK(BM_GaVsExact)->Args({10, 300, 0})->Args({20, 300, 0})->Args({30, 300, 
 // The budgeted exact solver (ExactBudget::node_limit = range(2) search nodes per graph) against the GA (default
 // GaSettings, stream = graph index) on range(1) graphs of the generator's distribution at N = range(0), one pass:
 // mean cardinality of each, share of graphs where the budgeted answer pins fewer / more DGs than the GA, mean and
-// worst lambda_min ratio budgeted / GA at equal cardinality, share of budgeted answers proven optimal, median thread CPU of each and their ratio. range(3) = 1 also solves each graph to
-// proof (not timed): share of budgeted answers at k*, and their mean excess over k*.
+// worst lambda_min ratio budgeted / GA at equal cardinality, share of budgeted answers proven optimal, median
+// thread CPU of each and their ratio. range(3) = 1 also solves each graph to proof (not timed): share of budgeted
+// answers at k*, and their mean excess over k*.
 //   bench_pinning --benchmark_filter='BM_BudgetedExactVsGa'
 void BM_BudgetedExactVsGa(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));

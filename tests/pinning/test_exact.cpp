@@ -303,9 +303,10 @@ TEST(ExactBudget, BudgetedRunsReportSoundBoundsAbove16Agents) {
   EXPECT_GT(stopped, 40);
 }
 
-// The anytime answer of a budgeted solve at N = 40: with 20,000 search nodes (about 2 ms) the descent from the
-// fail-first prefix reaches k* on the generator's graphs (measured: 10 of 10 graphs, where the degree heuristic's
-// fallback pinned 21.2 agents on average against k* = 16), and the bounds hold the unbudgeted optimum.
+// The anytime answer of a budgeted solve at N = 40: with 20,000 search nodes (about 1 ms) the descent from the
+// fail-first prefix reaches k* on most graphs of the generator's distribution (93% in BM_BudgetedExactVsGa/40; a
+// budget spent only upwards from k_lb returned the degree heuristic's set, 21.2 pins on average against k* = 16 on
+// 10 such graphs), and the bounds hold the unbudgeted optimum.
 TEST(ExactBudget, AnytimeAnswerAtN40IsNearTheOptimum) {
   const RateParams p(30.0, 1.0, 10.0);
   ExactBudget budget;
