@@ -14,6 +14,7 @@
 #include <ctime>
 #include <map>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "pdma/pinning/solver.hpp"
@@ -204,6 +205,34 @@ double median(std::vector<double> t) {
   return t[t.size() / 2];
 }
 
+// Two solvers on the same graphs, `a` first (one thread): thread CPU per graph of each, how often `a` pins fewer /
+// more DGs than `b`, and the lambda_min ratio a / b where the cardinalities agree.
+struct Duel {
+  std::vector<double> ta, tb;
+  double a_fewer = 0, a_more = 0, equal = 0, ratio_sum = 0, ratio_min = 1;
+  std::pair<PinningResult, PinningResult> run(const Solver& a, const Solver& b, const Graph& g, std::uint64_t stream) {
+    double t0 = thread_cpu_us();
+    PinningResult ra = a.solve(g, stream);
+    ta.push_back(thread_cpu_us() - t0);
+    t0 = thread_cpu_us();
+    PinningResult rb = b.solve(g, stream);
+    tb.push_back(thread_cpu_us() - t0);
+    a_fewer += ra.cardinality < rb.cardinality;
+    a_more += ra.cardinality > rb.cardinality;
+    if (ra.cardinality == rb.cardinality) {
+      const double r = ra.lambda_min / rb.lambda_min;
+      ratio_sum += r;
+      ratio_min = std::min(ratio_min, r);
+      equal += 1;
+    }
+    return {std::move(ra), std::move(rb)};
+  }
+  void report(benchmark::State& state) const {
+    state.counters["lambda_ratio_mean_equal_k"] = equal > 0 ? ratio_sum / equal : 0.0;
+    state.counters["lambda_ratio_worst_equal_k"] = equal > 0 ? ratio_min : 0.0;
+  }
+};
+
 // The GA (default GaSettings, stream = graph index) against the exact solver on the same range(1) path graphs of
 // N = range(0), one pass (one iteration, one thread): share of graphs where the GA pins more DGs, mean and worst
 // lambda_min ratio GA / exact at equal cardinality, per-graph median and mean thread CPU time of each and their
@@ -214,39 +243,22 @@ void BM_GaVsExact(benchmark::State& state) {
   const auto gs = path_graphs(n, static_cast<int>(state.range(1)), state.range(2) != 0);
   const ExactSolver exact;
   const GaSolver ga({}, GaSettings{});
-  double more = 0, equal = 0, ratio_sum = 0, ratio_min = 1, k_sum = 0;
-  std::vector<double> te, tg;
-  for (auto _ : state) {
-    for (std::size_t i = 0; i < gs.size(); ++i) {
-      double t0 = thread_cpu_us();
-      const PinningResult e = exact.solve(gs[i]);
-      te.push_back(thread_cpu_us() - t0);
-      t0 = thread_cpu_us();
-      const PinningResult g = ga.solve(gs[i], i);
-      tg.push_back(thread_cpu_us() - t0);
-      k_sum += e.cardinality;
-      more += g.cardinality > e.cardinality;
-      if (g.cardinality == e.cardinality) {
-        const double r = g.lambda_min / e.lambda_min;
-        ratio_sum += r;
-        ratio_min = std::min(ratio_min, r);
-        equal += 1;
-      }
-    }
-  }
+  Duel d;  // GA against exact
+  double k_sum = 0;
+  for (auto _ : state)
+    for (std::size_t i = 0; i < gs.size(); ++i) k_sum += d.run(ga, exact, gs[i], i).second.cardinality;
   const double count = static_cast<double>(gs.size());
   state.counters["graphs"] = count;
   state.counters["kstar_mean"] = k_sum / count;
-  state.counters["ga_more_pins_pct"] = 100.0 * more / count;
-  state.counters["lambda_ratio_mean_equal_k"] = equal > 0 ? ratio_sum / equal : 0.0;
-  state.counters["lambda_ratio_worst_equal_k"] = equal > 0 ? ratio_min : 0.0;
-  state.counters["exact_median_cpu_ms"] = median(te) * 1e-3;
+  state.counters["ga_more_pins_pct"] = 100.0 * d.a_more / count;
+  d.report(state);
+  state.counters["exact_median_cpu_ms"] = median(d.tb) * 1e-3;
   double mean = 0.0;
-  for (double t : te) mean += t;
+  for (double t : d.tb) mean += t;
   state.counters["exact_mean_cpu_ms"] = mean / count * 1e-3;
-  state.counters["exact_max_cpu_ms"] = *std::max_element(te.begin(), te.end()) * 1e-3;
-  state.counters["ga_median_cpu_ms"] = median(tg) * 1e-3;
-  state.counters["time_ratio_ga_over_exact"] = median(tg) / median(te);
+  state.counters["exact_max_cpu_ms"] = *std::max_element(d.tb.begin(), d.tb.end()) * 1e-3;
+  state.counters["ga_median_cpu_ms"] = median(d.ta) * 1e-3;
+  state.counters["time_ratio_ga_over_exact"] = median(d.ta) / median(d.tb);
 }
 BENCHMARK(BM_GaVsExact)->Args({10, 300, 0})->Args({20, 300, 0})->Args({30, 300, 0})->Args({40, 300, 0})
     ->Args({40, 30, 0})->Args({10, 300, 1})->Args({20, 300, 1})->Args({30, 300, 1})->Args({40, 100, 1})
@@ -267,27 +279,13 @@ void BM_BudgetedExactVsGa(benchmark::State& state) {
   budget.node_limit = state.range(2);
   const ExactSolver budgeted({}, 64, budget), exact;
   const GaSolver ga({}, GaSettings{});
-  double kb = 0, kg = 0, fewer = 0, more = 0, proven = 0, at_kstar = 0, excess = 0, equal = 0, ratio_sum = 0;
-  double ratio_min = 1.0;
-  std::vector<double> tb, tg;
+  Duel d;  // budgeted against the GA
+  double kb = 0, kg = 0, proven = 0, at_kstar = 0, excess = 0;
   for (auto _ : state) {
     for (std::size_t i = 0; i < gs.size(); ++i) {
-      double t0 = thread_cpu_us();
-      const PinningResult b = budgeted.solve(gs[i]);
-      tb.push_back(thread_cpu_us() - t0);
-      t0 = thread_cpu_us();
-      const PinningResult g = ga.solve(gs[i], i);
-      tg.push_back(thread_cpu_us() - t0);
+      const auto [b, g] = d.run(budgeted, ga, gs[i], i);
       kb += b.cardinality;
       kg += g.cardinality;
-      fewer += b.cardinality < g.cardinality;
-      more += b.cardinality > g.cardinality;
-      if (b.cardinality == g.cardinality) {
-        const double r = b.lambda_min / g.lambda_min;
-        ratio_sum += r;
-        ratio_min = std::min(ratio_min, r);
-        equal += 1;
-      }
       proven += b.optimal;
       if (state.range(3) != 0) {
         const PinningResult e = exact.solve(gs[i]);
@@ -300,18 +298,17 @@ void BM_BudgetedExactVsGa(benchmark::State& state) {
   state.counters["graphs"] = count;
   state.counters["budgeted_card_mean"] = kb / count;
   state.counters["ga_card_mean"] = kg / count;
-  state.counters["budgeted_fewer_pins_pct"] = 100.0 * fewer / count;
-  state.counters["budgeted_more_pins_pct"] = 100.0 * more / count;
+  state.counters["budgeted_fewer_pins_pct"] = 100.0 * d.a_fewer / count;
+  state.counters["budgeted_more_pins_pct"] = 100.0 * d.a_more / count;
   state.counters["budgeted_proven_pct"] = 100.0 * proven / count;
-  state.counters["lambda_ratio_mean_equal_k"] = equal > 0 ? ratio_sum / equal : 0.0;
-  state.counters["lambda_ratio_worst_equal_k"] = equal > 0 ? ratio_min : 0.0;
+  d.report(state);
   if (state.range(3) != 0) {
     state.counters["budgeted_at_kstar_pct"] = 100.0 * at_kstar / count;
     state.counters["budgeted_excess_mean"] = excess / count;
   }
-  state.counters["budgeted_median_cpu_ms"] = median(tb) * 1e-3;
-  state.counters["ga_median_cpu_ms"] = median(tg) * 1e-3;
-  state.counters["time_ratio_ga_over_budgeted"] = median(tg) / median(tb);
+  state.counters["budgeted_median_cpu_ms"] = median(d.ta) * 1e-3;
+  state.counters["ga_median_cpu_ms"] = median(d.tb) * 1e-3;
+  state.counters["time_ratio_ga_over_budgeted"] = median(d.tb) / median(d.ta);
 }
 BENCHMARK(BM_BudgetedExactVsGa)->Args({40, 100, 20000, 1})->Args({50, 20, 20000, 1})->Args({50, 100, 20000, 0})
     ->Args({50, 100, 200000, 0})->Args({64, 50, 20000, 0})->Args({64, 50, 200000, 0})
