@@ -973,11 +973,11 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
         known = inc;
       }
     }
-    if (k_ub < 0 && (!hinted || !hint->priority.empty())) {
+    if (k_ub < 0 && (budgeted || !hint->priority.empty())) {
       // Shortest feasible prefix of the order (a hint's unlisted agents after it, in increasing id), by bisection:
       // feasibility is monotone along the prefixes.
       order.clear();
-      if (hinted) {
+      if (hinted && !hint->priority.empty()) {
         for (int id : hint->priority) order.push_back(id);
         for (int i = 0; i < n; ++i)
           if (!listed[i]) order.push_back(i);
