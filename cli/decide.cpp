@@ -196,7 +196,8 @@ void run(const DecideOptions& o) {
     ExactBudget budget;
     budget.time_limit_s = o.time_limit;
     budget.node_limit = o.node_limit;
-    r = kind == SolverKind::exact ? ExactSolver(params, 64, budget).solve(g) : make_solver(kind, params, ga)->solve(g);
+    r = kind == SolverKind::exact ? ExactSolver(params, ExactSolver::kMaxAgents, budget).solve(g)
+                                  : make_solver(kind, params, ga)->solve(g);
     solver_name = std::string(to_string(kind));
   }
   const double elapsed_us = r.elapsed_s * 1e6;

@@ -7,7 +7,7 @@
 //       bench_pinning --benchmark_filter='BM_GaVsExact/(10|20|30)/300'   (GA against exact along disruption paths)
 //       bench_pinning --benchmark_filter='BM_GaVsExact/[0-9]+/[0-9]+/1'  (the same on the generator's own graphs)
 //       bench_pinning --benchmark_filter='BM_GaVsExact/50/20/1'          (N = 50: seconds per graph for the exact solver)
-//       bench_pinning --benchmark_filter='BM_BudgetedExactVsGa'          (the exact solver under a node budget, N = 40-64)
+//       bench_pinning --benchmark_filter='BM_BudgetedExactVsGa'          (the exact solver under a node budget, N = 40-100)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -268,24 +268,25 @@ BENCHMARK(BM_GaVsExact)->Args({10, 300, 0})->Args({20, 300, 0})->Args({30, 300, 
 // The budgeted exact solver (ExactBudget::node_limit = range(2) search nodes per graph) against the GA (default
 // GaSettings, stream = graph index) on range(1) graphs of the generator's distribution at N = range(0), one pass:
 // mean cardinality of each, share of graphs where the budgeted answer pins fewer / more DGs than the GA, mean and
-// worst lambda_min ratio budgeted / GA at equal cardinality, share of budgeted answers proven optimal, median
-// thread CPU of each and their ratio. range(3) = 1 also solves each graph to proof (not timed): share of budgeted
-// answers at k*, and their mean excess over k*.
+// worst lambda_min ratio budgeted / GA at equal cardinality, share of budgeted answers proven optimal, the mean
+// proven lower bound on k* that the budgeted solve reports, median thread CPU of each and their ratio. range(3) = 1
+// also solves each graph to proof (not timed): share of budgeted answers at k*, and their mean excess over k*.
 //   bench_pinning --benchmark_filter='BM_BudgetedExactVsGa'
 void BM_BudgetedExactVsGa(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const auto gs = path_graphs(n, static_cast<int>(state.range(1)), true);
   ExactBudget budget;
   budget.node_limit = state.range(2);
-  const ExactSolver budgeted({}, 64, budget), exact;
+  const ExactSolver budgeted({}, ExactSolver::kMaxAgents, budget), exact;
   const GaSolver ga({}, GaSettings{});
   Duel d;  // budgeted against the GA
-  double kb = 0, kg = 0, proven = 0, at_kstar = 0, excess = 0;
+  double kb = 0, kg = 0, lb = 0, proven = 0, at_kstar = 0, excess = 0;
   for (auto _ : state) {
     for (std::size_t i = 0; i < gs.size(); ++i) {
       const auto [b, g] = d.run(budgeted, ga, gs[i], i);
       kb += b.cardinality;
       kg += g.cardinality;
+      lb += b.cardinality_lower_bound;
       proven += b.optimal;
       if (state.range(3) != 0) {
         const PinningResult e = exact.solve(gs[i]);
@@ -298,6 +299,7 @@ void BM_BudgetedExactVsGa(benchmark::State& state) {
   state.counters["graphs"] = count;
   state.counters["budgeted_card_mean"] = kb / count;
   state.counters["ga_card_mean"] = kg / count;
+  state.counters["budgeted_lower_bound_mean"] = lb / count;
   state.counters["budgeted_fewer_pins_pct"] = 100.0 * d.a_fewer / count;
   state.counters["budgeted_more_pins_pct"] = 100.0 * d.a_more / count;
   state.counters["budgeted_proven_pct"] = 100.0 * proven / count;
@@ -311,8 +313,8 @@ void BM_BudgetedExactVsGa(benchmark::State& state) {
   state.counters["time_ratio_ga_over_budgeted"] = median(d.tb) / median(d.ta);
 }
 BENCHMARK(BM_BudgetedExactVsGa)->Args({40, 100, 20000, 1})->Args({50, 20, 20000, 1})->Args({50, 100, 20000, 0})
-    ->Args({50, 100, 200000, 0})->Args({64, 50, 20000, 0})->Args({64, 50, 200000, 0})
-    ->Iterations(1)->Unit(benchmark::kSecond);
+    ->Args({50, 100, 200000, 0})->Args({64, 50, 20000, 0})->Args({64, 50, 200000, 0})->Args({100, 30, 20000, 0})
+    ->Args({100, 30, 200000, 0})->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 

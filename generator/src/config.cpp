@@ -75,8 +75,9 @@ void GeneratorConfig::validate() const {
   gain("rho_star", rate.rho_star);
   if (chunk_size < 1) bad("chunk_size", "expected an integer >= 1 (base topologies per chunk), got " +
                               std::to_string(chunk_size));
-  if (labeler == Labeler::exact && n_agents > 64)
-    bad("labeler", "the exact solver handles N <= 64; use \"ga\" or \"auto\" for N = " + std::to_string(n_agents));
+  if (labeler == Labeler::exact && n_agents > pinning::ExactSolver::kMaxAgents)
+    bad("labeler", "the exact solver handles N <= " + std::to_string(pinning::ExactSolver::kMaxAgents) +
+                       "; use \"ga\" or \"auto\" for N = " + std::to_string(n_agents));
   if (exact_node_limit < 0)
     bad("exact_node_limit", "expected an integer >= 0 (search nodes per sample, 0 = run to proof), got " +
                                 std::to_string(exact_node_limit));

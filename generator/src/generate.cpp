@@ -24,7 +24,7 @@ ChunkGenerator::ChunkGenerator(const GeneratorConfig& config) : config_(config) 
   if (config_.label_solver() == pinning::SolverKind::exact) {
     pinning::ExactBudget budget;
     budget.node_limit = config_.exact_node_limit;
-    solver_ = std::make_unique<pinning::ExactSolver>(config_.rate, 64, budget);
+    solver_ = std::make_unique<pinning::ExactSolver>(config_.rate, pinning::ExactSolver::kMaxAgents, budget);
   } else {
     solver_ = pinning::make_solver(config_.label_solver(), config_.rate, config_.ga_settings());
   }

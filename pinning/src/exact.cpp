@@ -29,6 +29,7 @@
 // stored set does not clear the range by the tolerance, or more than kMaxCandidates sets are in the window (ties by
 // symmetry), the plain search decides.
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -66,6 +67,57 @@ constexpr std::size_t kMaxCandidates = 4096;
 // golden record); above, the collecting search on the degree-ordered graph (ExactSolver::solve_impl).
 constexpr int kPlainMaxAgents = 16;
 
+// A set of agents as bits: agent i is bit i % 64 of word i / 64 (N <= ExactSolver::kMaxAgents).
+class AgentMask {
+ public:
+  static constexpr int kWords = (ExactSolver::kMaxAgents + 63) / 64;
+  static AgentMask first(int n) {  // agents 0..n-1
+    AgentMask m;
+    for (int w = 0; w < kWords; ++w) {
+      const int bits = std::clamp(n - 64 * w, 0, 64);
+      m.w_[w] = bits == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << bits) - 1;
+    }
+    return m;
+  }
+  void set(int i) { w_[i >> 6] |= std::uint64_t{1} << (i & 63); }
+  bool empty() const {
+    for (std::uint64_t x : w_)
+      if (x) return false;
+    return true;
+  }
+  /// The lowest agent in the set; the set must not be empty.
+  int lowest() const {
+    int w = 0;
+    while (!w_[w]) ++w;
+    return 64 * w + std::countr_zero(w_[w]);
+  }
+  /// Calls f(i) for every agent i in the set, increasing.
+  template <class F>
+  void for_each(F&& f) const {
+    for (int w = 0; w < kWords; ++w)
+      for (std::uint64_t x = w_[w]; x; x &= x - 1) f(64 * w + std::countr_zero(x));
+  }
+  AgentMask& operator|=(const AgentMask& o) {
+    for (int w = 0; w < kWords; ++w) w_[w] |= o.w_[w];
+    return *this;
+  }
+  AgentMask without(const AgentMask& o) const {
+    AgentMask m;
+    for (int w = 0; w < kWords; ++w) m.w_[w] = w_[w] & ~o.w_[w];
+    return m;
+  }
+  bool operator==(const AgentMask&) const = default;
+  /// Lexicographic order of the agent lists of two sets of one size: the set holding the lowest differing agent.
+  bool lex_before(const AgentMask& o) const {
+    for (int w = 0; w < kWords; ++w)
+      if (const std::uint64_t d = w_[w] ^ o.w_[w]) return (w_[w] & d & (~d + 1)) != 0;
+    return false;
+  }
+
+ private:
+  std::array<std::uint64_t, kWords> w_{};
+};
+
 class ExactSearch {
  public:
   /// Loads a graph; storage is reused between calls (one search object per thread), so a warm solve allocates
@@ -101,24 +153,26 @@ class ExactSearch {
         }
     }
     // Connected components (labels in order of each component's smallest position), by breadth-first sweeps on
-    // neighbour bit masks (N <= 64).
-    std::uint64_t nbr[64] = {};
+    // neighbour bit masks.
+    nbr_.assign(n_, AgentMask{});
     for (const Link& e : edges_) {
-      nbr[e.u] |= std::uint64_t{1} << e.v;
-      nbr[e.v] |= std::uint64_t{1} << e.u;
+      nbr_[e.u].set(e.v);
+      nbr_[e.v].set(e.u);
     }
     n_comp_ = 0;
-    std::uint64_t open = n_ == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n_) - 1;
-    while (open) {
-      std::uint64_t comp = open & (~open + 1), frontier = comp;  // the lowest open position
-      while (frontier) {
-        std::uint64_t next = 0;
-        for (std::uint64_t f = frontier; f; f &= f - 1) next |= nbr[std::countr_zero(f)];
-        frontier = next & ~comp;
+    AgentMask open = AgentMask::first(n_);
+    while (!open.empty()) {
+      AgentMask comp, frontier;
+      comp.set(open.lowest());
+      frontier = comp;
+      while (!frontier.empty()) {
+        AgentMask next;
+        frontier.for_each([&](int v) { next |= nbr_[v]; });
+        frontier = next.without(comp);
         comp |= frontier;
       }
-      for (std::uint64_t f = comp; f; f &= f - 1) comp_of_[std::countr_zero(f)] = n_comp_;
-      open &= ~comp;
+      comp.for_each([&](int v) { comp_of_[v] = n_comp_; });
+      open = open.without(comp);
       ++n_comp_;
     }
     for (int i = 0; i < n_; ++i) comp_last_[comp_of_[i]] = i;
@@ -127,10 +181,12 @@ class ExactSearch {
     // class is chained in the agents' order (twin_prev_); see may_pin() for how the search uses it.
     twin_prev_.assign(n_, -1);
     for (int i = 0; i < n_; ++i) {
-      const std::uint64_t bi = std::uint64_t{1} << i;
+      AgentMask closed_i = nbr_[i];
+      closed_i.set(i);
       for (int j = i - 1; j >= 0; --j) {
-        const std::uint64_t bj = std::uint64_t{1} << j;
-        if (nbr[j] == nbr[i] || (nbr[j] | bj) == (nbr[i] | bi)) {
+        AgentMask closed_j = nbr_[j];
+        closed_j.set(j);
+        if (nbr_[j] == nbr_[i] || closed_j == closed_i) {
           twin_prev_[i] = j;
           break;
         }
@@ -199,7 +255,7 @@ class ExactSearch {
     return found;
   }
   struct Candidate {
-    std::uint64_t mask;
+    AgentMask mask;
     double rho;
   };
   const std::vector<Candidate>& candidates() const { return candidates_; }
@@ -533,9 +589,9 @@ class ExactSearch {
     if (state == Iter::worse) return;
     if (state == Iter::unsettled) polish(rho);
     if (found_ && rho <= bar) return;
-    std::uint64_t mask = 0;
+    AgentMask mask;
     for (int i = 0; i < n_; ++i)
-      if (s_[i]) mask |= std::uint64_t{1} << i;
+      if (s_[i]) mask.set(i);
     candidates_.push_back({mask, rho});
     if (candidates_.size() > kMaxCandidates) {  // a large class of tied sets (symmetry): the plain search decides
       overflow_ = true;
@@ -717,6 +773,7 @@ class ExactSearch {
   std::vector<std::uint8_t> s_, best_;
   std::vector<int> comp_last_, comp_of_, comp_pins_;
   std::vector<int> twin_prev_;  // the previous member of agent i's twin class, -1 if none
+  std::vector<AgentMask> nbr_;  // agent i's neighbours
   std::vector<double> x_, y_, w_, wcol_;  // vectors; N x N scratch (feasible(), polish())
   int n_comp_ = 0;
   int k_ = 0;
@@ -751,8 +808,9 @@ ExactSolver::ExactSolver(const RateParams& params, int max_agents, const ExactBu
     : Solver(params), max_agents_(max_agents), budget_(budget) {
   params_ = RateParams(params.control_gain, params.pinning_gain, params.rho_star);  // validates
   budget_.validate();
-  if (max_agents < 1 || max_agents > 64)
-    throw std::invalid_argument("ExactSolver: max_agents = " + std::to_string(max_agents) + ": expected 1..64");
+  if (max_agents < 1 || max_agents > kMaxAgents)
+    throw std::invalid_argument("ExactSolver: max_agents = " + std::to_string(max_agents) + ": expected 1.." +
+                                std::to_string(kMaxAgents));
 }
 
 ExactHint ExactHint::from_scores(const std::vector<double>& scores) {
@@ -893,14 +951,14 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     }
     ensure_perm();
     const bool found = perm->run_collect(k);
-    auto to_agents = [&](std::uint64_t mask) {
-      std::uint64_t m = 0;
-      for (std::uint64_t f = mask; f; f &= f - 1) m |= std::uint64_t{1} << perm_order[std::countr_zero(f)];
+    auto to_agents = [&](const AgentMask& mask) {
+      AgentMask m;
+      mask.for_each([&](int q) { m.set(perm_order[q]); });
       return m;
     };
-    auto to_set = [&](std::uint64_t m) {
+    auto to_set = [&](const AgentMask& m) {
       PinSet set;
-      for (; m; m &= m - 1) set.push_back(std::countr_zero(m));
+      m.for_each([&](int i) { set.push_back(i); });
       return set;
     };
     if (perm->overflow()) {
@@ -910,9 +968,9 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     }
     if (!found) return false;
     if (perm->stopped()) {  // the best set so far (the result is not optimal)
-      std::uint64_t m = 0;
+      AgentMask m;
       for (int q = 0; q < n; ++q)
-        if (perm->best_mask()[q]) m |= std::uint64_t{1} << q;
+        if (perm->best_mask()[q]) m.set(q);
       best_set = to_set(to_agents(m));
       best_lambda = perm->best_lambda();
       return true;
@@ -920,15 +978,12 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     // Every k-set with lambda_min above `complete` is a candidate (margin 1e-12 for the pivot tests' rounding).
     const double mu = detail::feasibility_shift(params_);
     const double complete = std::max(mu, perm->best_lambda() * (1.0 - kCollectWindow)) * (1.0 + 1e-12);
-    thread_local std::vector<std::pair<std::uint64_t, double>> cands;
+    thread_local std::vector<std::pair<AgentMask, double>> cands;
     cands.clear();
     for (const auto& c : perm->candidates())
       if (c.rho > complete || !(complete > mu * (1.0 + 1e-12))) cands.push_back({to_agents(c.mask), c.rho});
     // Lexicographic order of the agent lists (sets of one size): the set holding the lowest differing agent first.
-    std::sort(cands.begin(), cands.end(), [](const auto& a, const auto& b) {
-      const std::uint64_t d = a.first ^ b.first;
-      return (a.first & d & (~d + 1)) != 0;
-    });
+    std::sort(cands.begin(), cands.end(), [](const auto& a, const auto& b) { return a.first.lex_before(b.first); });
     // The plain search meets the first candidate with an incumbent (if any) below `complete`: the first candidate is
     // its record unless it lies within the tie tolerance of `complete`; then the plain search decides.
     if (cands.empty() || (complete > mu * (1.0 + 1e-12) && !(cands.front().second > complete * (1.0 + 1.1e-12)))) {

@@ -108,7 +108,7 @@ PinningResult solve_graph(const Graph& g, const std::string& solver, const RateP
     ExactBudget budget;
     budget.time_limit_s = time_limit;
     budget.node_limit = node_limit;
-    return ExactSolver(params, 64, budget).solve(g);
+    return ExactSolver(params, ExactSolver::kMaxAgents, budget).solve(g);
   }
   GaSettings ga;
   ga.seed = seed;

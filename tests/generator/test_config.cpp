@@ -102,9 +102,9 @@ TEST(GeneratorConfig, RefusesBadSettings) {
   expect_refused(j, "exact_node_limit", ">= 0");
   j.erase("exact_node_limit");
 
-  j = small_config(65);
+  j = small_config(129);
   j["labeler"] = "exact";
-  expect_refused(j, "labeler", "N <= 64");
+  expect_refused(j, "labeler", "N <= 128");
 
   j = small_config();
   j["labeler"] = "oracle";

@@ -1,6 +1,7 @@
 // Exact solver: closed forms, the brute-force reference, monotonicity, infeasible problems, the paper's case.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -98,7 +99,56 @@ TEST(Exact, InfeasibleWhenPinningGainBelowMuStar) {
 TEST(Exact, RefusesTooLargeGraphs) {
   EXPECT_THROW(ExactSolver({}, 10).solve(Graph(11)), std::invalid_argument);
   EXPECT_THROW(ExactSolver({}, 0), std::invalid_argument);
-  EXPECT_THROW(ExactSolver({}, 65), std::invalid_argument);
+  EXPECT_THROW(ExactSolver({}, ExactSolver::kMaxAgents + 1), std::invalid_argument);
+  EXPECT_THROW(ExactSolver().solve(Graph(ExactSolver::kMaxAgents + 1)), std::invalid_argument);
+}
+
+namespace {
+
+// G (m agents) on the ids first, first + 2, ... of an n-agent graph whose other agents are isolated.
+struct Embedded {
+  Graph g;
+  std::vector<int> id;  // id[u]: G's agent u in the large graph
+};
+Embedded embed(const Graph& small, int n, int first) {
+  Embedded e{Graph(n), {}};
+  for (int u = 0; u < small.n_agents(); ++u) e.id.push_back(first + 2 * u);
+  for (int u = 0; u < small.n_agents(); ++u)
+    for (int v = u + 1; v < small.n_agents(); ++v)
+      if (small.has_edge(u, v)) e.g.add_edge(e.id[u], e.id[v]);
+  return e;
+}
+
+// The optimum of the embedded graph from G's: every isolated agent must be pinned (an unpinned component has
+// lambda_min = 0) and a pinned one has lambda_min = C, so the optimal set is G's moved to its ids plus the isolated
+// agents, with lambda_min = min(lambda*(G), C). The ids keep G's order, so the tie rule (the lexicographically
+// smallest agent list) picks the same set.
+PinningResult embedded_optimum(const Embedded& e, const PinningResult& small, double pinning_gain) {
+  PinningResult r = small;
+  std::vector<std::uint8_t> in_g(static_cast<std::size_t>(e.g.n_agents()), 0);
+  for (int a : e.id) in_g[a] = 1;
+  r.pinning.clear();
+  for (int a = 0; a < e.g.n_agents(); ++a)
+    if (!in_g[a]) r.pinning.push_back(a);
+  for (int u : small.pinning) r.pinning.push_back(e.id[u]);
+  std::sort(r.pinning.begin(), r.pinning.end());
+  r.cardinality = static_cast<int>(r.pinning.size());
+  r.lambda_min = std::min(small.lambda_min, pinning_gain);
+  return r;
+}
+
+}  // namespace
+
+// Above 64 agents a set of agents spans two 64-bit mask words: graphs of N <= 12 placed across the boundary
+// (ids 58, 60, ..., up to 80) in N = 100 have the brute-force optimum of the small graph.
+TEST(Exact, AboveSixtyFourAgentsMatchesTheBruteForceOfAnEmbeddedGraph) {
+  for (std::uint64_t i = 0; i < 30; ++i) {
+    const test::RandomCase c = test::random_case(7000 + i, 12);
+    const Embedded e = embed(c.g, 100, 58);
+    const PinningResult want = embedded_optimum(e, brute_force_solve(c.g, c.params), c.params.pinning_gain);
+    expect_same(ExactSolver(c.params).solve(e.g), want, c.family + " case " + std::to_string(i) + ": " +
+                                                             graph_to_json(c.g));
+  }
 }
 
 TEST(Exact, MatchesBruteForceOnRandomGraphsQuick) {
@@ -327,6 +377,32 @@ TEST(ExactBudget, AnytimeAnswerAtN40IsNearTheOptimum) {
   EXPECT_GE(at_optimum, graphs - 2);
 }
 
+// The same above 64 agents: N = 30 graphs of the generator's distribution on the ids 40, 42, ..., 98 of N = 100,
+// their optimum from the N = 30 solve. Unbudgeted, the solve returns it; budgeted, its bounds hold it.
+TEST(ExactBudget, BudgetedRunsReportSoundBoundsAt100Agents) {
+  const RateParams p(30.0, 1.0, 10.0);
+  int stopped = 0;
+  for (std::uint64_t t = 0; t < 4; ++t) {
+    Rng rng(derive_seed(6300, {t}));
+    const auto seq = disruption_sequence(connected_watts_strogatz(30, 4, 0.2, rng), rng, true);
+    const Embedded e = embed(seq[seq.size() / 2], 100, 40);
+    const PinningResult opt = embedded_optimum(e, ExactSolver(p).solve(seq[seq.size() / 2]), p.pinning_gain);
+    const std::string what = "graph " + std::to_string(t) + ": " + graph_to_json(e.g);
+    const PinningResult full = ExactSolver(p).solve(e.g);
+    EXPECT_TRUE(full.optimal) << what;
+    EXPECT_EQ(full.pinning, opt.pinning) << what;
+    EXPECT_NEAR(full.lambda_min, opt.lambda_min, 1e-12 * opt.lambda_min) << what;
+    for (std::int64_t limit : {10, 300, 3000}) {
+      ExactBudget budget;
+      budget.node_limit = limit;
+      const PinningResult b = ExactSolver(p, ExactSolver::kMaxAgents, budget).solve(e.g);
+      expect_sound(e.g, p, b, full, what + " node_limit " + std::to_string(limit));
+      stopped += b.stopped;
+    }
+  }
+  EXPECT_GT(stopped, 4);  // the budgets do bind
+}
+
 TEST(ExactBudget, TimeLimitStopsALargeSearchWithAFeasibleSet) {
   Rng rng(2027);
   const Graph g = connected_watts_strogatz(60, 4, 0.2, rng);
@@ -341,6 +417,28 @@ TEST(ExactBudget, TimeLimitStopsALargeSearchWithAFeasibleSet) {
   EXPECT_GE(r.lambda_upper_bound, r.lambda_min);
   if (!r.optimal) {
     EXPECT_TRUE(r.stopped);
+  }
+}
+
+// N = 100 and N = 128 under a node budget: a feasible set with its own lambda_min, and bounds around it.
+TEST(ExactBudget, NodeLimitAtTheLargestSizes) {
+  for (int n : {100, ExactSolver::kMaxAgents}) {
+    Rng rng(derive_seed(2028, {static_cast<std::uint64_t>(n)}));
+    const auto seq = disruption_sequence(connected_watts_strogatz(n, 4, 0.2, rng), rng, true);
+    for (std::size_t q : {std::size_t{0}, seq.size() - 1}) {
+      const Graph& g = seq[q];
+      ExactBudget budget;
+      budget.node_limit = 5000;
+      const PinningResult r = ExactSolver({}, ExactSolver::kMaxAgents, budget).solve(g);
+      const std::string what = "N=" + std::to_string(n) + " graph " + std::to_string(q);
+      EXPECT_TRUE(r.feasible) << what;
+      EXPECT_TRUE(r.stopped) << what;
+      EXPECT_FALSE(r.optimal) << what;
+      EXPECT_NEAR(r.lambda_min, lambda_min(g, r.pinning, 1.0), 1e-10) << what;
+      EXPECT_GE(r.lambda_min, RateParams().mu_star()) << what;
+      EXPECT_LE(r.cardinality_lower_bound, r.cardinality) << what;
+      EXPECT_GE(r.lambda_upper_bound, r.lambda_min) << what;
+    }
   }
 }
 

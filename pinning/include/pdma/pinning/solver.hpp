@@ -93,11 +93,15 @@ struct ExactBudget {
 };
 
 /// Exact solver: proven optimal (k*, then max lambda_min; ties within 1e-12 relative go to the lexicographically
-/// smallest agent list) unless an ExactBudget runs out. Any N <= 64 (the search is exponential in the worst case;
-/// docs/pinning.md gives measured times); throws std::invalid_argument above `max_agents`.
+/// smallest agent list) unless an ExactBudget runs out. Any N <= kMaxAgents (the search is exponential in the worst
+/// case, so large graphs are solved under a budget; docs/pinning.md gives measured times); throws
+/// std::invalid_argument above `max_agents`.
 class ExactSolver final : public Solver {
  public:
-  explicit ExactSolver(const RateParams& params = {}, int max_agents = 64, const ExactBudget& budget = {});
+  /// The largest graph the solver takes (its agent sets are 128-bit masks; its search storage per thread is
+  /// ~(N + 1) N^2 doubles, 17 MB at N = 128).
+  static constexpr int kMaxAgents = 128;
+  explicit ExactSolver(const RateParams& params = {}, int max_agents = kMaxAgents, const ExactBudget& budget = {});
   const ExactBudget& budget() const noexcept { return budget_; }
   SolverKind kind() const noexcept override { return SolverKind::exact; }
   PinningResult solve(const Graph& g, std::uint64_t stream = 0) const override;
