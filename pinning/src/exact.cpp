@@ -128,7 +128,12 @@ class ExactSearch {
     c_ = p.pinning_gain;
     mu_feasible_ = detail::feasibility_shift(p);
     for (auto* v : {&a_, &lcol_, &w_, &wcol_}) v->resize(nn_);
-    t_mats_.resize(nn_ * (n_ + 1));
+    // T_0..T_N: every entry is written before it is read, so the storage is left uninitialised (zeroing it, as a
+    // vector would, made the first solve on a thread take 11 ms at N = 64 and 38 ms at N = 100 before the search).
+    if (nn_ * (n_ + 1) > t_mats_size_) {
+      t_mats_size_ = nn_ * (n_ + 1);
+      t_mats_ = std::make_unique_for_overwrite<double[]>(t_mats_size_);
+    }
     rows_.assign(nn_ + n_, nullptr);
     diag_.resize(nn_ + n_);
     complete_.assign(n_ + 1, 0);
@@ -336,7 +341,7 @@ class ExactSearch {
   };
 
   std::size_t idx(int i, int j) const { return static_cast<std::size_t>(i) * n_ + j; }
-  double* tmat(int depth) { return t_mats_.data() + static_cast<std::size_t>(depth) * nn_; }
+  double* tmat(int depth) { return t_mats_.get() + static_cast<std::size_t>(depth) * nn_; }
   double* diag(int depth) { return diag_.data() + static_cast<std::size_t>(depth) * n_; }
   const double* diag(int depth) const { return diag_.data() + static_cast<std::size_t>(depth) * n_; }
 
@@ -763,7 +768,8 @@ class ExactSearch {
   double c_ = 0.0;
   std::vector<double> a_;        // L, row-major (both triangles)
   std::vector<Link> edges_;      // links u < v (Rayleigh quotients as sums of squares)
-  std::vector<double> t_mats_;   // T_0..T_N along the current path, each N x N (strict upper triangle used)
+  std::unique_ptr<double[]> t_mats_;  // T_0..T_N along the current path, each N x N (strict upper triangle used)
+  std::size_t t_mats_size_ = 0;
   std::vector<const double*> rows_;  // where row r of T_i is: rows_[i N + r] (row())
   std::vector<double> diag_;     // their diagonals, N values each
   std::vector<std::uint8_t> complete_;  // complete_[i]: rows i+1.. of T_i formed (row i always is)

@@ -108,4 +108,4 @@ TEST(ScaleChains, N50BudgetedExactLabels) {
   // exact labels.
   EXPECT_TRUE(fs::exists(run_chain("pipeline-n50.json", 50, 6, 4, true) / "data/test-proven.h5"));
 }
-TEST(ScaleChains, N100GaLabels) { run_chain("pipeline-n100.json", 100, 2, 1, true); }
+TEST(ScaleChains, N100BudgetedExactLabels) { run_chain("pipeline-n100.json", 100, 2, 1, true); }

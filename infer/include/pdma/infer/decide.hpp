@@ -26,7 +26,8 @@ enum class Decoding {
   raw,           ///< threshold only: for evaluation; may miss rho*
   guided_exact,  ///< the exact solver (pinning::ExactSolver) warm-started with the scores (branching priority) and
                  ///< the add/drop set (incumbent): the optimum of (33)-(34), identical to the unhinted solver's;
-                 ///< any N <= 64 (run to proof). Allocates one PinSet per decision (inside pinning::ExactSolver::solve).
+                 ///< any N <= 128 (run to proof). Allocates one PinSet per decision (inside
+                 ///< pinning::ExactSolver::solve).
 };
 
 /// Agents up to which the rank-window searches (DecideOptions::search_budget, rate_candidates) run by default, and
