@@ -160,3 +160,23 @@ def test_node_limit_gives_the_clis_budgeted_answer_with_sound_bounds(tmp_path, c
     assert got["feasible"] and got["lambda_min"] >= 10.0 / 30.0
     if got["cardinality"] == opt["cardinality"]:
         assert got["lambda_min"] <= opt["lambda_min"] * (1 + 1e-12) <= got["lambda_upper_bound"] * (1 + 1e-12)
+
+
+def test_exact_takes_128_agents_under_a_node_limit(tmp_path, cli):
+    # N = 100: the CLI's budgeted answer, feasible by numpy's eigvalsh, inside its own bounds; N = 129 is refused.
+    seq, _ = pdma.topology.degrade(pdma.topology.watts_strogatz(100, 4, 0.2, seed=6, connected=True), seed=6)
+    g = seq[len(seq) // 2]
+    path = tmp_path / "g100.json"
+    g.save(path)
+    got = pdma.solve(g, node_limit=20000)
+    assert without_time(got) == without_time(cli.json("decide", "--graph", path, "--json", "--node-limit", 20000))
+    M = g.laplacian()
+    for a in got["pinning"]:
+        M[a - 1, a - 1] += 1.0
+    lam = np.linalg.eigvalsh(M)[0]
+    assert lam == pytest.approx(got["lambda_min"], rel=1e-10) and lam >= 10.0 / 30.0
+    assert got["cardinality_lower_bound"] <= got["cardinality"] == len(got["pinning"])
+    assert got["lambda_upper_bound"] >= got["lambda_min"]
+    with pytest.raises(pdma.InputError) as e:
+        pdma.solve(pdma.Graph(129, [(1, 2)]))
+    assert "N = 129 exceeds max_agents = 128" in str(e.value)
