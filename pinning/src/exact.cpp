@@ -129,7 +129,7 @@ class ExactSearch {
     mu_feasible_ = detail::feasibility_shift(p);
     for (auto* v : {&a_, &lcol_, &w_, &wcol_}) v->resize(nn_);
     // T_0..T_N: every entry is written before it is read, so the storage is left uninitialised (zeroing it, as a
-    // vector would, made the first solve on a thread take 11 ms at N = 64 and 38 ms at N = 100 before the search).
+    // vector would, made the first solve on a thread take 11 ms at N = 64 and 39 ms at N = 100 before the search).
     if (nn_ * (n_ + 1) > t_mats_size_) {
       t_mats_size_ = nn_ * (n_ + 1);
       t_mats_ = std::make_unique_for_overwrite<double[]>(t_mats_size_);
