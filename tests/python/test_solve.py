@@ -144,16 +144,23 @@ def test_rate_errors(src, pins, msg):
     assert str(e.value) == msg
 
 
-def test_node_limit_gives_the_clis_budgeted_answer_with_sound_bounds(tmp_path, cli):
-    # N = 40 under 20,000 search nodes: deterministic, the CLI's answer, and bounds that hold the proven optimum.
-    seq, _ = pdma.topology.degrade(pdma.topology.watts_strogatz(40, 4, 0.2, seed=4, connected=True), seed=4)
+def budgeted_on_a_path_graph(n, seed, tmp_path, cli):
+    """The middle graph of a WS(n, 4, 0.2) disruption path and its answer under 20,000 search nodes, checked to be
+    deterministic and the CLI's."""
+    seq, _ = pdma.topology.degrade(pdma.topology.watts_strogatz(n, 4, 0.2, seed=seed, connected=True), seed=seed)
     g = seq[len(seq) // 2]
-    path = tmp_path / "g40.json"
+    path = tmp_path / f"g{n}.json"
     g.save(path)
     got = pdma.solve(g, node_limit=20000)
     assert got["stopped"] is True and got["optimal"] is False
     assert without_time(got) == without_time(pdma.solve(g, node_limit=20000))
     assert without_time(got) == without_time(cli.json("decide", "--graph", path, "--json", "--node-limit", 20000))
+    return g, got
+
+
+def test_node_limit_gives_the_clis_budgeted_answer_with_sound_bounds(tmp_path, cli):
+    # N = 40: bounds that hold the proven optimum.
+    g, got = budgeted_on_a_path_graph(40, 4, tmp_path, cli)
     opt = pdma.solve(g)
     assert opt["optimal"] is True
     assert got["cardinality_lower_bound"] <= opt["cardinality"] <= got["cardinality"]
@@ -163,13 +170,8 @@ def test_node_limit_gives_the_clis_budgeted_answer_with_sound_bounds(tmp_path, c
 
 
 def test_exact_takes_128_agents_under_a_node_limit(tmp_path, cli):
-    # N = 100: the CLI's budgeted answer, feasible by numpy's eigvalsh, inside its own bounds; N = 129 is refused.
-    seq, _ = pdma.topology.degrade(pdma.topology.watts_strogatz(100, 4, 0.2, seed=6, connected=True), seed=6)
-    g = seq[len(seq) // 2]
-    path = tmp_path / "g100.json"
-    g.save(path)
-    got = pdma.solve(g, node_limit=20000)
-    assert without_time(got) == without_time(cli.json("decide", "--graph", path, "--json", "--node-limit", 20000))
+    # N = 100: feasible by numpy's eigvalsh, inside its own bounds; N = 129 is refused.
+    g, got = budgeted_on_a_path_graph(100, 6, tmp_path, cli)
     M = g.laplacian()
     for a in got["pinning"]:
         M[a - 1, a - 1] += 1.0
