@@ -313,8 +313,9 @@ void BM_BudgetedExactVsGa(benchmark::State& state) {
   state.counters["time_ratio_ga_over_budgeted"] = median(d.tb) / median(d.ta);
 }
 BENCHMARK(BM_BudgetedExactVsGa)->Args({40, 100, 20000, 1})->Args({50, 20, 20000, 1})->Args({50, 100, 20000, 0})
-    ->Args({50, 100, 200000, 0})->Args({64, 50, 20000, 0})->Args({64, 50, 200000, 0})->Args({100, 30, 20000, 0})
-    ->Args({100, 30, 200000, 0})->Iterations(1)->Unit(benchmark::kSecond);
+    ->Args({50, 100, 200000, 0})->Args({64, 50, 2000, 0})->Args({64, 50, 20000, 0})->Args({64, 50, 200000, 0})
+    ->Args({100, 30, 5000, 0})->Args({100, 30, 20000, 0})->Args({100, 30, 200000, 0})->Iterations(1)
+    ->Unit(benchmark::kSecond);
 
 }  // namespace
 

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 // No auto-vectorisation in this file. Its loops run over the trailing agents of a row (1-19 at N <= 20, ~3 on
@@ -281,6 +282,43 @@ class ExactSearch {
       for (int j = 0; j <= i; ++j)
         w_[idx(i, j)] = a_[idx(i, j)] + (i == j ? (pinned[i] ? c_ : 0.0) - mu_feasible_ : 0.0);
     return detail::ldl_positive_definite(w_.data(), n_);
+  }
+
+  /// Greedy drop pass on a feasible set S (pinned, modified in place): while some pinned agent can be unpinned with
+  /// S staying feasible, the one that leaves the most slack is (ties: the later in `order`, which lists every
+  /// agent). With A = L + C Psi_S - mu* (1 - 1e-12) I positive definite and K = A^{-1}, unpinning a leaves
+  /// A - C e_a e_a^T positive definite iff d_a = 1 - C K_aa > 0 (the one eigenvalue of A^{-1/2} (A - C e_a e_a^T)
+  /// A^{-1/2} other than 1, and det(A - C e_a e_a^T) = d_a det A); K then takes the rank-one update
+  /// K + C K e_a e_a^T K / d_a. Drops need d_a > 1e-9 (rounding of the updates), and the result must pass the LDL^T
+  /// test of feasible(); otherwise S is left as it was. O(N^3) once, O(N^2) per drop and per scan. Returns the
+  /// number of agents dropped.
+  int drop_pass(std::uint8_t* pinned, const std::vector<int>& order) {
+    Eigen::MatrixXd k(n_, n_);
+    for (int i = 0; i < n_; ++i)
+      for (int j = 0; j < n_; ++j) k(i, j) = a_[idx(i, j)] + (i == j ? (pinned[i] ? c_ : 0.0) - mu_feasible_ : 0.0);
+    const Eigen::LLT<Eigen::MatrixXd> llt(k);
+    if (llt.info() != Eigen::Success) return 0;
+    k = llt.solve(Eigen::MatrixXd::Identity(n_, n_));
+    thread_local std::vector<std::uint8_t> before;
+    before.assign(pinned, pinned + n_);
+    thread_local Eigen::VectorXd col;
+    int dropped = 0;
+    for (;;) {
+      int a = -1;
+      double d = 1e-9;
+      for (auto it = order.rbegin(); it != order.rend(); ++it)
+        if (pinned[*it] && 1.0 - c_ * k(*it, *it) > d) a = *it, d = 1.0 - c_ * k(*it, *it);
+      if (a < 0) break;
+      col = k.col(a);
+      k.noalias() += (c_ / d) * col * col.transpose();
+      pinned[a] = 0;
+      ++dropped;
+    }
+    if (dropped > 0 && !feasible(pinned)) {
+      std::copy(before.begin(), before.end(), pinned);
+      return 0;
+    }
+    return dropped;
   }
 
   const std::vector<std::uint8_t>& best_mask() const { return best_; }
@@ -1017,15 +1055,15 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
     // Warm start, and the anytime answer of a budgeted solve. An upper bound k_ub on k* comes from the hint's
     // incumbent (if the solver's own test finds it feasible) or else from the shortest feasible prefix of an order:
     // the hint's priority, or without a hint the fail-first order of the collecting search (agents its links hold
-    // least first). Then sizes k_ub - 1, k_ub - 2, ... are searched for any feasible set (the search stops at the
-    // first), down to the first size with none: that exhaustive refutation refutes every smaller size too
-    // (monotonicity), so k* is known without searching the sizes in between. Size k* is then searched exactly as
-    // without a hint (the tie rule), so the set and lambda_min are the unhinted ones. Under a budget the descent
-    // gets at most half of it; if it refutes no size, the search at the smallest size found (for lambda_min) runs
-    // up to three quarters, and the search upwards from k_lb (the lower bound, and the optimum) the rest, the
-    // descent's set being the answer if neither finds a better one. The descent searches in the agents' own order up
-    // to kPlainMaxAgents agents (with the priority as the branching order the refutation took longer:
-    // docs/benchmarks/2026-12-13-to-18-performance.md), in the fail-first relabelling above.
+    // least first), less the agents a greedy drop pass then unpins (drop_pass). Then sizes k_ub - 1, k_ub - 2, ...
+    // are searched for any feasible set (the search stops at the first), down to the first size with none: that
+    // exhaustive refutation refutes every smaller size too (monotonicity), so k* is known without searching the sizes
+    // in between. Size k* is then searched exactly as without a hint (the tie rule), so the set and lambda_min are
+    // the unhinted ones. Under a budget the descent gets at most half of it; if it refutes no size, the search at the
+    // smallest size found (for lambda_min) runs up to three quarters, and the search upwards from k_lb (the lower
+    // bound, and the optimum) the rest, the descent's set being the answer if neither finds a better one. The descent
+    // searches in the agents' own order up to kPlainMaxAgents agents (with the priority as the branching order the
+    // refutation took longer: docs/benchmarks/2026-12-13-to-18-performance.md), in the fail-first relabelling above.
     int k_ub = -1;
     if (hinted && !hint->incumbent.empty()) {
       ++extra_evals;
@@ -1059,9 +1097,10 @@ PinningResult ExactSolver::solve_impl(const Graph& g, const ExactHint* hint) con
           const int mid = (lo + hi) / 2;
           (prefix_feasible(mid) ? hi : lo) = mid;
         }
-        k_ub = hi;
         known.resize(static_cast<std::size_t>(n));
         for (int q = 0; q < n; ++q) known[order[q]] = q < hi;
+        extra_evals += 2;  // the drop pass's factorisation and certificate
+        k_ub = hi - search.drop_pass(known.data(), order);
       }
     }
     if (k_ub >= 0) {

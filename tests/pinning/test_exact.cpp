@@ -403,6 +403,34 @@ TEST(ExactBudget, BudgetedRunsReportSoundBoundsAt100Agents) {
   EXPECT_GT(stopped, 4);  // the budgets do bind
 }
 
+// Under the smallest budget (one search node) the answer is the fail-first prefix after the drop pass: a feasible
+// set from which no single agent can be unpinned, by Eigen's eigenvalues (up to the pass's margin, d_a > 1e-9:
+// lambda_min of every such subset below mu* (1 + 1e-6)). Without the pass the prefix alone fails it at every size
+// (on 16 N = 100 path graphs it averages 62.2 pins, 52.9 after the pass).
+TEST(ExactBudget, TheSmallestBudgetAnswersWithAMinimalSet) {
+  const RateParams p(30.0, 1.0, 10.0);
+  ExactBudget budget;
+  budget.node_limit = 1;
+  for (int n : {20, 40, 64, 100}) {
+    for (std::uint64_t t = 0; t < 3; ++t) {
+      Rng rng(derive_seed(6400, {static_cast<std::uint64_t>(n), t}));
+      const auto seq = disruption_sequence(connected_watts_strogatz(n, 4, 0.2, rng), rng, true);
+      const Graph& g = seq[seq.size() / 2];
+      const PinningResult r = ExactSolver(p, ExactSolver::kMaxAgents, budget).solve(g);
+      const std::string what = "N=" + std::to_string(n) + " graph " + std::to_string(t) + ": " + graph_to_json(g);
+      ASSERT_TRUE(r.feasible) << what;
+      EXPECT_TRUE(r.stopped) << what;
+      EXPECT_GE(lambda_min(g, r.pinning, p.pinning_gain), p.mu_star() * (1.0 - 1e-12)) << what;
+      for (std::size_t drop = 0; drop < r.pinning.size(); ++drop) {
+        PinSet s = r.pinning;
+        s.erase(s.begin() + static_cast<std::ptrdiff_t>(drop));
+        EXPECT_LT(lambda_min(g, s, p.pinning_gain), p.mu_star() * (1.0 + 1e-6))
+            << what << " without agent " << r.pinning[drop];
+      }
+    }
+  }
+}
+
 TEST(ExactBudget, TimeLimitStopsALargeSearchWithAFeasibleSet) {
   Rng rng(2027);
   const Graph g = connected_watts_strogatz(60, 4, 0.2, rng);
