@@ -405,8 +405,8 @@ TEST(ExactBudget, BudgetedRunsReportSoundBoundsAt100Agents) {
 
 // Under the smallest budget (one search node) the answer is the fail-first prefix after the drop pass: a feasible
 // set from which no single agent can be unpinned, by Eigen's eigenvalues (up to the pass's margin, d_a > 1e-9:
-// lambda_min of every such subset below mu* (1 + 1e-6)). Without the pass the prefix alone fails it at every size
-// (on 16 N = 100 path graphs it averages 62.2 pins, 52.9 after the pass).
+// lambda_min of every such subset below mu* (1 + 1e-6)). Without the pass the test fails: the prefix alone keeps
+// agents that can go (on 16 N = 100 path graphs it averages 62.2 pins, 52.9 after the pass).
 TEST(ExactBudget, TheSmallestBudgetAnswersWithAMinimalSet) {
   const RateParams p(30.0, 1.0, 10.0);
   ExactBudget budget;
