@@ -39,7 +39,6 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 // No auto-vectorisation in this file. Its loops run over the trailing agents of a row (1-19 at N <= 20, ~3 on
@@ -293,24 +292,22 @@ class ExactSearch {
   /// test of feasible(); otherwise S is left as it was. O(N^3) once, O(N^2) per drop and per scan. Returns the
   /// number of agents dropped.
   int drop_pass(std::uint8_t* pinned, const std::vector<int>& order) {
-    Eigen::MatrixXd k(n_, n_);
+    thread_local std::vector<double> k, work;
+    k.resize(nn_);
+    work.resize(2 * static_cast<std::size_t>(n_));
     for (int i = 0; i < n_; ++i)
-      for (int j = 0; j < n_; ++j) k(i, j) = a_[idx(i, j)] + (i == j ? (pinned[i] ? c_ : 0.0) - mu_feasible_ : 0.0);
-    const Eigen::LLT<Eigen::MatrixXd> llt(k);
-    if (llt.info() != Eigen::Success) return 0;
-    k = llt.solve(Eigen::MatrixXd::Identity(n_, n_));
+      for (int j = 0; j <= i; ++j) w_[idx(i, j)] = a_[idx(i, j)] + (i == j && pinned[i] ? c_ : 0.0);
+    if (!detail::inverse_spd(w_.data(), n_, mu_feasible_, k.data(), work.data())) return 0;
     thread_local std::vector<std::uint8_t> before;
     before.assign(pinned, pinned + n_);
-    thread_local Eigen::VectorXd col;
     int dropped = 0;
     for (;;) {
       int a = -1;
       double d = 1e-9;
       for (auto it = order.rbegin(); it != order.rend(); ++it)
-        if (pinned[*it] && 1.0 - c_ * k(*it, *it) > d) a = *it, d = 1.0 - c_ * k(*it, *it);
+        if (pinned[*it] && 1.0 - c_ * k[idx(*it, *it)] > d) a = *it, d = 1.0 - c_ * k[idx(*it, *it)];
       if (a < 0) break;
-      col = k.col(a);
-      k.noalias() += (c_ / d) * col * col.transpose();
+      detail::rank_one_inverse(k.data(), n_, a, d / c_, work.data());  // sigma = -C: den = 1/C - K_aa = d_a / C
       pinned[a] = 0;
       ++dropped;
     }
